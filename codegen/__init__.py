@@ -1,0 +1,1 @@
+"""Fixed-point code generation from the CasADi models (later issue)."""

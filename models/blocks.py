@@ -1,0 +1,109 @@
+"""The block registry: every symbolic block of SYSTEM.md section 4 in one list.
+
+A block is a CasADi SX :class:`casadi.Function` with scalar, named inputs and
+outputs, plus the metadata later stages need (equation numbers, units, which
+inputs are parameters and which are state). The code generator walks this list
+and nothing else, so adding a block means writing its Function in a model module
+and listing it here: there are no per-block branches downstream.
+
+Conventions shared by all blocks:
+
+* Scalar inputs and outputs only (one SX symbol per channel), named with their
+  unit: ``ax_cnt``, ``gz_dps``, ``tilt_deg``.
+* Parameters (calibration values, filter coefficients) are inputs listed in
+  :attr:`Block.parameters`; they are data, never literals.
+* Stateful blocks take their previous state as inputs named ``*_prev`` and return
+  the new state under the same name without the suffix; :attr:`Block.states`
+  maps output name -> input name.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import casadi as ca
+
+
+class ModelError(ValueError):
+    """A model or block is used in a way its definition does not allow."""
+
+
+@dataclass(frozen=True)
+class Block:
+    """One symbolic block of the device.
+
+    Attributes:
+        name: the block's identifier (C name stem: ``inc_<name>_step``).
+        function: the CasADi SX Function; its input and output names are the signals.
+        equations: the device's equation numbers the block implements, e.g. ("(2.7)",).
+        summary: one line saying what the block computes.
+        units: unit of every input and output signal, by name.
+        parameters: names of inputs that are parameters (calibration, coefficients).
+        states: new-state output name -> previous-state input name.
+        angle_outputs: outputs that are angles wrapped to 0..360 deg (binary angles in C).
+    """
+
+    name: str
+    function: ca.Function
+    equations: tuple[str, ...]
+    summary: str
+    units: dict[str, str]
+    parameters: tuple[str, ...] = ()
+    states: dict[str, str] = field(default_factory=dict)
+    angle_outputs: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        names = set(self.function.name_in()) | set(self.function.name_out())
+        missing = names - set(self.units)
+        if missing:
+            raise ModelError(f"block {self.name}: no unit for {sorted(missing)}")
+        for p in self.parameters:
+            if p not in self.function.name_in():
+                raise ModelError(f"block {self.name}: parameter {p!r} is not an input")
+        for out, inp in self.states.items():
+            if out not in self.function.name_out() or inp not in self.function.name_in():
+                raise ModelError(f"block {self.name}: state {out!r}/{inp!r} not a signal pair")
+        for i in range(self.function.n_in()):
+            if self.function.size_in(i) != (1, 1):
+                raise ModelError(f"block {self.name}: input {self.function.name_in(i)} not scalar")
+        for i in range(self.function.n_out()):
+            if self.function.size_out(i) != (1, 1):
+                raise ModelError(
+                    f"block {self.name}: output {self.function.name_out(i)} not scalar"
+                )
+
+    @property
+    def inputs(self) -> list[str]:
+        return list(self.function.name_in())
+
+    @property
+    def outputs(self) -> list[str]:
+        return list(self.function.name_out())
+
+    @property
+    def signal_inputs(self) -> list[str]:
+        """Inputs that are neither parameters nor previous state."""
+        skip = set(self.parameters) | set(self.states.values())
+        return [n for n in self.inputs if n not in skip]
+
+    def __call__(self, **kwargs: float) -> dict[str, float]:
+        """Evaluate numerically with keyword inputs; returns outputs as floats."""
+        unknown = set(kwargs) - set(self.inputs)
+        if unknown:
+            raise ModelError(f"block {self.name}: unknown inputs {sorted(unknown)}")
+        absent = set(self.inputs) - set(kwargs)
+        if absent:
+            raise ModelError(f"block {self.name}: missing inputs {sorted(absent)}")
+        res = self.function(**kwargs)
+        return {k: float(v) for k, v in res.items()}
+
+
+def scalar_function(name: str, inputs: dict[str, ca.SX], outputs: dict[str, ca.SX]) -> ca.Function:
+    """Build an SX Function from named scalar symbols and named expressions."""
+    return ca.Function(
+        name,
+        list(inputs.values()),
+        list(outputs.values()),
+        list(inputs.keys()),
+        list(outputs.keys()),
+    )

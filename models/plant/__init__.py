@@ -1,0 +1,1 @@
+"""The simulator: motion profiles and sensor models producing raw counts."""

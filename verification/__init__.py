@@ -1,0 +1,1 @@
+"""Scenarios and the checks that look at models, generated code and firmware."""
