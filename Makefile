@@ -1,0 +1,244 @@
+# inclino: one Makefile drives the Python pipeline (through `inclino`), the
+# compilers and the tests (ARCHITECTURE.md, "Where things live").
+#
+#   make            setup, then the main job (MAIN_JOB below)
+#   make setup      venv + package, Debian tools (as root), Unity
+#   make test       ruff, pytest, C unit tests
+#   make c-test     C unit tests (gcc, gcc + ASan/UBSan) and the avr-gcc
+#                   16-bit-int compile check
+#   make clean      remove build/        make distclean   also .venv/
+#
+# GNU make, POSIX sh recipes; works on a fresh Debian 12 machine.
+
+PYTHON ?= python3
+VENV = .venv
+INCLINO = $(VENV)/bin/inclino
+UNITY_DIR ?=
+
+BUILD = build
+HOST_CC ?= gcc
+AVR_CC ?= avr-gcc
+AVR_MCU ?= atmega1284p
+
+# Debian packages the firmware levels need (avr-gcc: 16-bit-int proxy build,
+# simavr: runs it, clang-format: C formatting).
+DEBS = gcc-avr avr-libc simavr clang-format
+
+.DEFAULT_GOAL := all
+.DELETE_ON_ERROR:
+.SUFFIXES:
+
+# ---------------------------------------------------------------------------
+# Main job: a list of steps; later work appends generate/verify/docs steps.
+# ---------------------------------------------------------------------------
+
+SIM_SCENARIOS = smoke slow_two_turns
+MAIN_JOB = $(addprefix simulate-,$(SIM_SCENARIOS))
+
+.PHONY: all main-job
+all: setup main-job
+main-job: $(MAIN_JOB)
+
+.PHONY: $(addprefix simulate-,$(SIM_SCENARIOS))
+$(addprefix simulate-,$(SIM_SCENARIOS)): simulate-%: setup
+	@mkdir -p $(BUILD)
+	$(INCLINO) simulate $* --out $(BUILD)/$*.csv
+
+# ---------------------------------------------------------------------------
+# Setup
+# ---------------------------------------------------------------------------
+
+.PHONY: setup debs unity
+setup: debs $(VENV)/.installed unity
+
+# Install missing Debian packages when root; otherwise say what is missing
+# and carry on (the tests that need them skip). gcc is added when there is no
+# host C compiler, python3-venv when a venv is still to be made and
+# $(PYTHON) has no ensurepip.
+debs:
+	@missing=; \
+	if command -v dpkg-query >/dev/null 2>&1; then \
+	    for p in $(DEBS); do \
+	        s=$$(dpkg-query -W -f='$${db:Status-Status}' "$$p" 2>/dev/null) || s=; \
+	        [ "$$s" = installed ] || missing="$$missing $$p"; \
+	    done; \
+	    command -v $(HOST_CC) >/dev/null 2>&1 || missing="$$missing gcc libc6-dev"; \
+	    if [ ! -x $(VENV)/bin/python ] && \
+	       ! $(PYTHON) -c 'import ensurepip' >/dev/null 2>&1; then \
+	        missing="$$missing python3-venv"; \
+	    fi; \
+	else \
+	    echo "setup: no dpkg-query (not Debian?); not checking for: $(DEBS)"; \
+	fi; \
+	if [ -n "$$missing" ]; then \
+	    if [ "$$(id -u)" = 0 ]; then \
+	        echo "setup: installing Debian packages:$$missing"; \
+	        apt-get update && \
+	        DEBIAN_FRONTEND=noninteractive apt-get install -y $$missing || exit 1; \
+	    else \
+	        echo "setup: missing Debian packages:$$missing"; \
+	        echo "setup: not root, not installing them; run as root:" \
+	             "apt-get install$$missing  (the tests that need them will skip)"; \
+	    fi; \
+	fi
+
+$(VENV)/bin/python: | debs
+	$(PYTHON) -m venv $(VENV)
+
+# pip runs again only when pyproject.toml changes.
+$(VENV)/.installed: pyproject.toml | $(VENV)/bin/python
+	@echo "$(VENV)/bin/pip install -e '.[dev]'  (log: $(VENV)/pip-install.log)"
+	@$(VENV)/bin/pip install -e '.[dev]' >$(VENV)/pip-install.log 2>&1 || \
+	    { tail -n 40 $(VENV)/pip-install.log; echo "setup: pip install failed" >&2; exit 1; }
+	@touch $@
+
+# Unity: fetched and sha256-checked into build/_deps/unity (tools/fetch_unity.sh),
+# or taken as is from UNITY_DIR=/path (the folder holding unity.c and unity.h).
+ifeq ($(strip $(UNITY_DIR)),)
+UNITY := $(BUILD)/_deps/unity
+UNITY_DEPS := $(UNITY)/.verified
+unity: $(UNITY_DEPS)
+$(UNITY_DEPS): tools/fetch_unity.sh tools/unity.sha256
+	sh tools/fetch_unity.sh $(UNITY)
+	@touch $@
+else
+UNITY := $(patsubst %/,%,$(UNITY_DIR))
+UNITY_DEPS := $(wildcard $(UNITY)/unity.c $(UNITY)/unity.h $(UNITY)/unity_internals.h)
+unity:
+	@for f in unity.c unity.h; do \
+	    if [ ! -f "$(UNITY)/$$f" ]; then \
+	        echo "error: UNITY_DIR=$(UNITY_DIR): no $$f there" \
+	             "(UNITY_DIR must be Unity's src/ folder, holding unity.c and unity.h)" >&2; \
+	        exit 1; \
+	    fi; \
+	done
+endif
+
+# ---------------------------------------------------------------------------
+# Tests
+# ---------------------------------------------------------------------------
+
+.PHONY: test lint py-test
+test: setup lint py-test c-test
+
+lint: setup
+	$(VENV)/bin/ruff check .
+
+py-test: setup
+	$(VENV)/bin/pytest
+
+# ---------------------------------------------------------------------------
+# C unit tests: firmware/test/test_<module>.c + <module>.c (when the module is
+# not header-only) + Unity, each built twice and run:
+#   build/test/host/  gcc, strict warnings as errors
+#   build/test/san/   the same plus AddressSanitizer/UBSan, aborting on any report
+# and firmware/common compiled (not run) with avr-gcc, where int is 16 bits
+# as on the PIC24, to catch 16-bit-int mistakes.
+# ---------------------------------------------------------------------------
+
+C_MODULE_DIRS = firmware/common
+C_INCLUDES = $(addprefix -I,$(C_MODULE_DIRS))
+C_WARN = -Wall -Wextra -Wpedantic -Wconversion -Wsign-conversion -Werror
+HOST_CFLAGS = -std=c99 $(C_WARN) -O1 -g
+SAN_FLAGS = -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
+# Unity is third-party code: built with the same standard but not held to
+# this project's warning set. Its headers come in as system headers.
+UNITY_CFLAGS = -std=c99 -O1 -g
+AVR_CFLAGS = -mmcu=$(AVR_MCU) -std=c99 -Os $(C_WARN)
+
+C_TESTS = $(sort $(patsubst firmware/test/%.c,%,$(wildcard firmware/test/test_*.c)))
+C_HEADERS = $(wildcard $(addsuffix /*.h,$(C_MODULE_DIRS)))
+C_SOURCES = $(wildcard $(addsuffix /*.c,$(C_MODULE_DIRS)))
+
+# the module source for test_<m>: <m>.c in one of C_MODULE_DIRS, if any
+module_src = $(firstword $(wildcard $(addsuffix /$(patsubst test_%,%,$(1)).c,$(C_MODULE_DIRS))))
+
+HOST_TEST_BINS = $(addprefix $(BUILD)/test/host/,$(C_TESTS))
+SAN_TEST_BINS = $(addprefix $(BUILD)/test/san/,$(C_TESTS))
+
+.PHONY: c-test c-test-host c-test-san c-avr-check
+c-test: debs unity c-test-host c-test-san c-avr-check
+
+$(BUILD)/test/host/unity.o: $(UNITY_DEPS) | unity
+	@mkdir -p $(@D)
+	$(HOST_CC) $(UNITY_CFLAGS) -c $(UNITY)/unity.c -o $@
+
+$(BUILD)/test/san/unity.o: $(UNITY_DEPS) | unity
+	@mkdir -p $(@D)
+	$(HOST_CC) $(UNITY_CFLAGS) $(SAN_FLAGS) -c $(UNITY)/unity.c -o $@
+
+# Objects: one per source and variant, -MMD records the headers each used.
+$(BUILD)/test/host/obj/%.o: %.c $(UNITY_DEPS) | unity
+	@mkdir -p $(@D)
+	$(HOST_CC) $(HOST_CFLAGS) $(C_INCLUDES) -isystem $(UNITY) -MMD -MP -c $< -o $@
+
+$(BUILD)/test/san/obj/%.o: %.c $(UNITY_DEPS) | unity
+	@mkdir -p $(@D)
+	$(HOST_CC) $(HOST_CFLAGS) $(SAN_FLAGS) $(C_INCLUDES) -isystem $(UNITY) -MMD -MP -c $< -o $@
+
+# test_<m>: its own object, <m>.o when <m>.c exists, Unity.
+test_objs = $(patsubst %.c,$(BUILD)/test/$(2)/obj/%.o,firmware/test/$(1).c $(call module_src,$(1)))
+
+define c_test_rules
+$(BUILD)/test/host/$(1): $(call test_objs,$(1),host) $(BUILD)/test/host/unity.o
+	$(HOST_CC) $(HOST_CFLAGS) $$^ -o $$@
+
+$(BUILD)/test/san/$(1): $(call test_objs,$(1),san) $(BUILD)/test/san/unity.o
+	$(HOST_CC) $(HOST_CFLAGS) $(SAN_FLAGS) $$^ -o $$@
+endef
+$(foreach t,$(C_TESTS),$(eval $(call c_test_rules,$(t))))
+
+-include $(shell find $(BUILD)/test $(BUILD)/avr -name '*.d' 2>/dev/null)
+
+# Run every binary, print its Unity summary, fail at the end if any failed.
+run_tests = \
+	rc=0; \
+	for t in $(1); do \
+	    echo "== $$t"; \
+	    $(2) "$$t" || { echo "FAILED: $$t" >&2; rc=1; }; \
+	done; \
+	exit $$rc
+
+c-test-host: $(HOST_TEST_BINS)
+	@$(call run_tests,$^,)
+
+# detect_leaks=0: LeakSanitizer needs ptrace, which containers often deny.
+c-test-san: $(SAN_TEST_BINS)
+	@$(call run_tests,$^,ASAN_OPTIONS=detect_leaks=0:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1)
+
+# avr-gcc compile check: each source, and each header through a one-line TU;
+# -fkeep-inline-functions makes the static inline helpers get compiled in full.
+AVR_OBJS = $(patsubst %.c,$(BUILD)/avr/%.o,$(C_SOURCES)) \
+           $(patsubst %.h,$(BUILD)/avr/%.h.o,$(C_HEADERS))
+
+c-avr-check:
+	@if command -v $(AVR_CC) >/dev/null 2>&1; then \
+	    $(MAKE) --no-print-directory avr-objs && \
+	    echo "avr-gcc ($(AVR_MCU), 16-bit int): $(words $(AVR_OBJS)) translation units compile cleanly"; \
+	else \
+	    echo "c-avr-check: SKIPPED, $(AVR_CC) not found (Debian: apt-get install gcc-avr avr-libc)"; \
+	fi
+
+.PHONY: avr-objs
+avr-objs: $(AVR_OBJS)
+	@:
+
+$(BUILD)/avr/%.o: %.c
+	@mkdir -p $(@D)
+	$(AVR_CC) $(AVR_CFLAGS) $(C_INCLUDES) -MMD -MP -c $< -o $@
+
+$(BUILD)/avr/%.h.o: %.h
+	@mkdir -p $(@D)
+	printf '#include "%s"\n' $(<F) > $(BUILD)/avr/$*.h.c
+	$(AVR_CC) $(AVR_CFLAGS) -fkeep-inline-functions $(C_INCLUDES) -MMD -MP \
+	    -c $(BUILD)/avr/$*.h.c -o $@
+
+
+# ---------------------------------------------------------------------------
+
+.PHONY: clean distclean
+clean:
+	rm -rf $(BUILD)
+
+distclean: clean
+	rm -rf $(VENV)
