@@ -53,7 +53,8 @@ setup: debs $(VENV)/.installed unity
 
 # Install missing Debian packages when root; otherwise say what is missing
 # and carry on (the tests that need them skip). gcc is added when there is no
-# host C compiler, python3-venv when a venv is still to be made and
+# host C compiler, xz-utils when there is no xz (the Unity fetch unpacks a
+# .tar.xz), python3-venv when a venv is still to be made and
 # $(PYTHON) has no ensurepip.
 debs:
 	@missing=; \
@@ -63,6 +64,7 @@ debs:
 	        [ "$$s" = installed ] || missing="$$missing $$p"; \
 	    done; \
 	    command -v $(HOST_CC) >/dev/null 2>&1 || missing="$$missing gcc libc6-dev"; \
+	    command -v xz >/dev/null 2>&1 || missing="$$missing xz-utils"; \
 	    if [ ! -x $(VENV)/bin/python ] && \
 	       ! $(PYTHON) -c 'import ensurepip' >/dev/null 2>&1; then \
 	        missing="$$missing python3-venv"; \
