@@ -393,8 +393,12 @@ def imu_offset_accumulate() -> Block:
 
 
 def accumulate_initial_state() -> dict[str, float]:
-    """Initial state of ``imu_offset_accumulate``: zero sums, zero samples."""
-    return {"sum_x_cnt_prev": 0.0, "sum_y_cnt_prev": 0.0, "sum_z_cnt_prev": 0.0, "n_prev": 0.0}
+    """Initial state of ``imu_offset_accumulate``: zero sums, zero samples.
+
+    Keyed by state (output) name, as :func:`inclino.models.evaluate.evaluate_block`
+    takes it; the matching input is ``Block.states[name]`` (``name + "_prev"``).
+    """
+    return {"sum_x_cnt": 0.0, "sum_y_cnt": 0.0, "sum_z_cnt": 0.0, "n": 0.0}
 
 
 def _sum_inputs() -> dict[str, ca.SX]:
@@ -499,9 +503,14 @@ def mag_minmax_accumulate() -> Block:
 
 
 def minmax_initial_state(lo_cnt: float, hi_cnt: float) -> dict[str, float]:
-    """Initial state of ``mag_minmax_accumulate`` for counts in ``lo_cnt..hi_cnt``."""
-    state = {f"min_{a}_cnt_prev": float(hi_cnt) for a in AXES}
-    state.update({f"max_{a}_cnt_prev": float(lo_cnt) for a in AXES})
+    """Initial state of ``mag_minmax_accumulate`` for counts in ``lo_cnt..hi_cnt``.
+
+    Minimum at ``hi_cnt``, maximum at ``lo_cnt`` (e.g. 0 and 65535 for raw 16-bit MMC
+    counts), so the first sample sets both. Keyed by state (output) name, as
+    :func:`accumulate_initial_state`.
+    """
+    state = {f"min_{a}_cnt": float(hi_cnt) for a in AXES}
+    state.update({f"max_{a}_cnt": float(lo_cnt) for a in AXES})
     return state
 
 

@@ -27,13 +27,15 @@ def evaluate_block(
     Args:
         signals: every signal input (not parameter, not state) as a length-N series.
         parameters: every parameter input as a scalar, constant over the run.
-        initial_state: every state, keyed by its output name, the value before sample 0.
+        initial_state: every state, the value before sample 0, keyed by its output name
+            or by its ``*_prev`` input name.
 
     Returns:
         every output as a length-N series (states included: their value after each sample).
     """
     parameters = dict(parameters or {})
-    initial_state = dict(initial_state or {})
+    prev_to_out = {v: k for k, v in block.states.items()}
+    initial_state = {prev_to_out.get(k, k): v for k, v in (initial_state or {}).items()}
     sig_names = block.signal_inputs
     par_names = list(block.parameters)
     state_out = list(block.states)

@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 from inclino.models import calibration, units
 from inclino.models.blocks import Block, ModelError
 from inclino.models.design import AccelConfig, load_design
+from inclino.models.evaluate import evaluate_block
 
 DESIGN = load_design()
 LSB_PER_G = DESIGN.accel.lsb_per_g
@@ -22,8 +23,9 @@ coord = st.floats(-2000.0, 2000.0, allow_nan=False)
 
 def stream(block: Block, samples: np.ndarray, signals: list[str],
            state: dict[str, float]) -> dict[str, float]:
-    """Step ``block`` over the rows of ``samples``; returns the last outputs."""
+    """Step ``block`` sample by sample from ``state`` (keyed by state output name)."""
     out: dict[str, float] = {}
+    state = {block.states[k]: v for k, v in state.items()}
     for row in samples:
         out = block(**dict(zip(signals, map(float, row), strict=True)), **state)
         state = {prev: out[new] for new, prev in block.states.items()}
@@ -107,6 +109,26 @@ def test_streaming_accumulate_finalize_equals_numpy_batch(seed, bias):
     # finalize outputs are named as the apply block's parameters: wiring by name
     assert set(fin_a) == set(calibration.accel_offset_apply().parameters)
     assert set(fin_g) == set(calibration.gyro_offset_apply().parameters)
+
+
+def test_mapaccum_series_of_the_accumulators_equals_numpy_batch():
+    samples = np.round(at_rest(11, np.array([12.0, -30.0, 76.0]), 40.0))
+    sig = {f"{a}_cnt": samples[:, i] for i, a in enumerate("xyz")}
+    run = evaluate_block(calibration.imu_offset_accumulate(), sig,
+                         initial_state=calibration.accumulate_initial_state())
+    last = {k: float(v[-1]) for k, v in run.items()}
+    fin = calibration.accel_offset_finalize(DESIGN)(**last)
+    np.testing.assert_allclose([fin[f"a{a}_offset_cnt"] for a in "xyz"],
+                               calibration.accel_offsets(samples, DESIGN), atol=1e-9)
+    pts = ellipse((32768.0 + 150.0, 32768.0 - 40.0), 190.0, 170.0, 0.4, n=500)
+    mag = np.column_stack([pts, np.full(len(pts), 32768.0 + 300.0)])
+    sig = {f"m{a}_cnt": mag[:, i] for i, a in enumerate("xyz")}
+    run = evaluate_block(calibration.mag_minmax_accumulate(), sig,
+                         initial_state=calibration.minmax_initial_state(0.0, 65535.0))
+    last = {k: float(v[-1]) for k, v in run.items()}
+    off = calibration.mag_hard_iron_finalize()(**last)
+    np.testing.assert_allclose([off[f"offset_{a}_cnt"] for a in "xyz"],
+                               calibration.hard_iron_offsets(mag), atol=1e-9)
 
 
 @settings(max_examples=40, deadline=None)

@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 from inclino.models.plant.motion import ScenarioError, build_motion
+from scipy.integrate import trapezoid
 from scipy.spatial.transform import Rotation
 
 
@@ -60,7 +61,7 @@ def test_turn_z_gyro_integral_equals_heading_change(direction, sign):
     change = tr.heading_deg[-1] - tr.heading_deg[0]
     assert change == pytest.approx(sign * 720.0, abs=1e-9)
     # Turning clockwise seen from above makes gyro z negative.
-    integral = -np.trapezoid(tr.omega_b_dps[:, 2], dx=1.0 / fs)
+    integral = -trapezoid(tr.omega_b_dps[:, 2], dx=1.0 / fs)
     assert integral == pytest.approx(sign * 720.0, abs=1e-6)
     assert np.all(sign * tr.omega_b_dps[:, 2] <= 1e-12)
     assert np.all(sign * tr.heading_rate_dps >= -1e-12)
@@ -104,7 +105,7 @@ def test_tilt_turn_goes_0_180_0():
     # Upside down: gravity's reaction along -z of the body.
     np.testing.assert_allclose(tr.accel_true_g[n_half], [0.0, 0.0, -1.0], atol=1e-12)
     # Rotation about body x only: gyro x carries it, a full turn is 360 deg.
-    assert np.trapezoid(tr.omega_b_dps[:, 0], dx=1.0 / fs) == pytest.approx(360.0, abs=1e-6)
+    assert trapezoid(tr.omega_b_dps[:, 0], dx=1.0 / fs) == pytest.approx(360.0, abs=1e-6)
 
 
 def test_set_angles_dwell_headings_equal_set_values():

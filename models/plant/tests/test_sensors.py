@@ -5,8 +5,6 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from scipy.signal import welch
-
 from inclino.models.design import load_design
 from inclino.models.plant.motion import build_motion
 from inclino.models.plant.scenario import load_scenario, run_plant
@@ -19,6 +17,7 @@ from inclino.models.plant.sensors import (
     simulate_imu,
     simulate_mmc,
 )
+from scipy.signal import welch
 
 DESIGN = load_design()
 FS = DESIGN.sampling.sample_rate_hz

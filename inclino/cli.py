@@ -1,0 +1,190 @@
+"""The ``inclino`` command: one entry point, one subcommand per stage.
+
+Errors of the pipeline's own layers (design file, scenarios, models) are printed
+as one line naming what is wrong and where, without a traceback, and the command
+exits with status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING
+
+from . import __version__
+
+if TYPE_CHECKING:
+    from .models.design import Design
+
+
+def _progress(quiet: bool) -> Callable[[str], None]:
+    def say(msg: str) -> None:
+        if not quiet:
+            print(f"[inclino] {msg}", file=sys.stderr, flush=True)
+
+    return say
+
+
+def _load_design(path: str | None) -> Design:
+    from .models.design import load_design
+
+    return load_design(path)
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    from .models.simulate import simulate, summary, write_csv
+
+    design = _load_design(args.design)
+    say = _progress(args.quiet)
+    frun = simulate(args.scenario, design, args.seed, progress=say)
+    if args.out:
+        path = write_csv(frun, args.out)
+        say(f"wrote {path} ({frun.plant.trace.n} rows)")
+    print(summary(frun))
+    return 0
+
+
+def cmd_scenarios(args: argparse.Namespace) -> int:
+    from .models.plant.scenario import list_scenarios, load_scenario, run_plant
+
+    design = _load_design(args.design)
+    for name in list_scenarios():
+        sc = load_scenario(name)
+        tr = run_plant(sc, design).trace
+        labels = ", ".join(dict.fromkeys(str(p) for p in tr.phase))
+        print(f"{name:<17} {tr.n / tr.sample_rate_hz:6.1f} s {tr.n:6d} samples  [{labels}]")
+        print(f"{'':<17} {sc.description}")
+    return 0
+
+
+def cmd_design(args: argparse.Namespace) -> int:
+    from .models.complementary import design_coefficients
+    from .models.filter_lti import discrete_paths, minus3db_hz
+
+    d = _load_design(args.design)
+    c = design_coefficients(d)
+    from_mag, _ = discrete_paths(c.crossover_hz, c.dt_s, c.method)
+    print(f"design file       {d.source}")
+    print(f"sha256            {d.sha256}")
+    print(f"sample rate       {d.sampling.sample_rate_hz:g} Hz (dt = {d.sampling.dt_s:g} s)")
+    print(f"crossover         {d.filter.crossover_hz:g} Hz (tau = {d.filter.tau_s:.6g} s), "
+          f"{d.filter.discretisation}")
+    print(f"filter step       b0 = {c.b0:.9g}  b1 = {c.b1:.9g}  g0 = {c.g0:.9g} s  "
+          f"g1 = {c.g1:.9g} s  pole = {c.pole:.9g}")
+    print(f"-3 dB (discrete)  {minus3db_hz(from_mag):.6g} Hz")
+    print(f"accel             +-{d.accel.full_scale_g} g, {d.accel.lsb_per_g:g} LSB/g, "
+          f"FS_SEL {d.accel.fs_sel}; gravity axis {d.accel.gravity_axis}")
+    print(f"gyro              +-{d.gyro.full_scale_dps:g} dps, {d.gyro.lsb_per_dps:g} LSB/dps, "
+          f"FS_SEL {d.gyro.fs_sel}")
+    print(f"MMC5633           {d.mmc5633.resolution_bits}-bit, "
+          f"{d.mmc5633.counts_per_gauss:g} counts/G, zero {d.mmc5633.zero_field_count}")
+    print(f"BM1422            {d.bm1422.resolution_bits}-bit, {d.bm1422.lsb_per_ut:g} LSB/uT")
+    print(f"azimuth           {d.output.azimuth_convention} convention")
+    print(f"Earth field       {d.earth_field.total_ut:g} uT, dip {d.earth_field.inclination_deg:g}"
+          f" deg (horizontal {d.earth_field.horizontal_ut:.2f} uT)")
+    return 0
+
+
+def cmd_blocks(args: argparse.Namespace) -> int:
+    from .models.catalog import all_blocks
+
+    d = _load_design(args.design)
+    for b in all_blocks(d):
+        eq = " ".join(b.equations) or "-"
+        print(f"{b.name:<28} {eq:<24} {b.summary}")
+        if args.verbose:
+            print(f"    inputs:  {', '.join(b.inputs)}")
+            print(f"    outputs: {', '.join(b.outputs)}")
+            if b.parameters:
+                print(f"    params:  {', '.join(b.parameters)}")
+            if b.states:
+                print(f"    states:  {', '.join(f'{o} <- {i}' for o, i in b.states.items())}")
+    return 0
+
+
+def cmd_filter(args: argparse.Namespace) -> int:
+    from .models.complementary import cf_coefficients
+    from .models.filter_lti import (
+        discrete_paths,
+        gyro_bias_error_deg,
+        heading_noise,
+        mag_azimuth_noise_deg,
+        minus3db_hz,
+    )
+    from .models.plant.sensors import IIM42652_GYRO_NOISE_DPS_RTHZ, MMC5633_NOISE_G_RMS
+
+    d = _load_design(args.design)
+    fc = args.crossover_hz if args.crossover_hz is not None else d.filter.crossover_hz
+    method = args.method or d.filter.discretisation
+    c = cf_coefficients(fc, d.sampling.dt_s, method)
+    from_mag, _ = discrete_paths(fc, d.sampling.dt_s, method)
+    h_gauss = d.earth_field.horizontal_ut / 100.0  # 1 G = 100 uT
+    mag_deg = mag_azimuth_noise_deg(MMC5633_NOISE_G_RMS, h_gauss)
+    noise = heading_noise(fc, d.sampling.dt_s, method, IIM42652_GYRO_NOISE_DPS_RTHZ, mag_deg)
+    print(f"crossover {fc:g} Hz, {method}, dt {d.sampling.dt_s:g} s")
+    print(f"  coefficients  b0={c.b0:.9g} b1={c.b1:.9g} g0={c.g0:.9g} g1={c.g1:.9g}")
+    print(f"  -3 dB         {minus3db_hz(from_mag):.6g} Hz (discrete low-pass)")
+    print(f"  heading noise {noise.total_deg:.4f} deg rms (gyro {noise.from_gyro_deg:.4f}, "
+          f"MMC {noise.from_mag_deg:.4f}; MMC azimuth noise {mag_deg:.3f} deg per sample)")
+    print(f"  gyro bias     {gyro_bias_error_deg(fc, 0.1):.3f} deg steady error per 0.1 dps")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="inclino",
+        description="Model-based design pipeline for the tilt/azimuth sensor board.",
+    )
+    p.add_argument("--version", action="version", version=f"inclino {__version__}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", required=True)
+
+    Handler = Callable[[argparse.Namespace], int]
+
+    def add(name: str, fn: Handler, help_: str) -> argparse.ArgumentParser:
+        sp = sub.add_parser(name, help=help_, description=help_)
+        sp.add_argument("--design", metavar="TOML", help="design file (default models/design.toml)")
+        sp.set_defaults(func=fn)
+        return sp
+
+    sp = add("simulate", cmd_simulate, "simulate a scenario: plant + float model, summary, CSV")
+    sp.add_argument("scenario", help="a name under verification/scenarios/ or a scenario file")
+    sp.add_argument("--seed", type=int, default=None, help="override the scenario's seed")
+    sp.add_argument("--out", metavar="CSV", help="write every sample to this CSV file")
+    sp.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+
+    add("scenarios", cmd_scenarios, "list the bundled scenarios")
+    add("design", cmd_design, "check the design file and print what follows from it")
+    sp = add("blocks", cmd_blocks, "list the model blocks the code generator lowers")
+    sp.add_argument("-v", "--verbose", action="store_true", help="show every signal")
+    sp = add("filter", cmd_filter, "complementary-filter analysis for a crossover")
+    sp.add_argument("--crossover-hz", type=float, default=None, help="default: design.toml")
+    sp.add_argument("--method", default=None, help="discretisation (default: design.toml)")
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    from .models.blocks import ModelError
+    from .models.design import DesignError
+    from .models.plant.scenario import ScenarioError
+
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args))
+    except (DesignError, ScenarioError, ModelError) as exc:
+        print(f"inclino: error: {exc}", file=sys.stderr)
+        return 2
+    except BrokenPipeError:
+        # the reader went away (e.g. `inclino blocks | head`): not an error of ours
+        sys.stderr.close()
+        return 0
+    except OSError as exc:
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"inclino: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())
+
