@@ -138,7 +138,7 @@ py-test: setup
 # as on the PIC24, to catch 16-bit-int mistakes.
 # ---------------------------------------------------------------------------
 
-C_MODULE_DIRS = firmware/common
+C_MODULE_DIRS = generated
 C_INCLUDES = $(addprefix -I,$(C_MODULE_DIRS))
 C_WARN = -Wall -Wextra -Wpedantic -Wconversion -Wsign-conversion -Werror
 HOST_CFLAGS = -std=c99 $(C_WARN) -O1 -g

@@ -68,21 +68,33 @@ def cmd_design(args: argparse.Namespace) -> int:
     print(f"design file       {d.source}")
     print(f"sha256            {d.sha256}")
     print(f"sample rate       {d.sampling.sample_rate_hz:g} Hz (dt = {d.sampling.dt_s:g} s)")
-    print(f"crossover         {d.filter.crossover_hz:g} Hz (tau = {d.filter.tau_s:.6g} s), "
-          f"{d.filter.discretisation}")
-    print(f"filter step       b0 = {c.b0:.9g}  b1 = {c.b1:.9g}  g0 = {c.g0:.9g} s  "
-          f"g1 = {c.g1:.9g} s  pole = {c.pole:.9g}")
+    print(
+        f"crossover         {d.filter.crossover_hz:g} Hz (tau = {d.filter.tau_s:.6g} s), "
+        f"{d.filter.discretisation}"
+    )
+    print(
+        f"filter step       b0 = {c.b0:.9g}  b1 = {c.b1:.9g}  g0 = {c.g0:.9g} s  "
+        f"g1 = {c.g1:.9g} s  pole = {c.pole:.9g}"
+    )
     print(f"-3 dB (discrete)  {minus3db_hz(from_mag):.6g} Hz")
-    print(f"accel             +-{d.accel.full_scale_g} g, {d.accel.lsb_per_g:g} LSB/g, "
-          f"FS_SEL {d.accel.fs_sel}; gravity axis {d.accel.gravity_axis}")
-    print(f"gyro              +-{d.gyro.full_scale_dps:g} dps, {d.gyro.lsb_per_dps:g} LSB/dps, "
-          f"FS_SEL {d.gyro.fs_sel}")
-    print(f"MMC5633           {d.mmc5633.resolution_bits}-bit, "
-          f"{d.mmc5633.counts_per_gauss:g} counts/G, zero {d.mmc5633.zero_field_count}")
+    print(
+        f"accel             +-{d.accel.full_scale_g} g, {d.accel.lsb_per_g:g} LSB/g, "
+        f"FS_SEL {d.accel.fs_sel}; gravity axis {d.accel.gravity_axis}"
+    )
+    print(
+        f"gyro              +-{d.gyro.full_scale_dps:g} dps, {d.gyro.lsb_per_dps:g} LSB/dps, "
+        f"FS_SEL {d.gyro.fs_sel}"
+    )
+    print(
+        f"MMC5633           {d.mmc5633.resolution_bits}-bit, "
+        f"{d.mmc5633.counts_per_gauss:g} counts/G, zero {d.mmc5633.zero_field_count}"
+    )
     print(f"BM1422            {d.bm1422.resolution_bits}-bit, {d.bm1422.lsb_per_ut:g} LSB/uT")
     print(f"azimuth           {d.output.azimuth_convention} convention")
-    print(f"Earth field       {d.earth_field.total_ut:g} uT, dip {d.earth_field.inclination_deg:g}"
-          f" deg (horizontal {d.earth_field.horizontal_ut:.2f} uT)")
+    print(
+        f"Earth field       {d.earth_field.total_ut:g} uT, dip {d.earth_field.inclination_deg:g}"
+        f" deg (horizontal {d.earth_field.horizontal_ut:.2f} uT)"
+    )
     return 0
 
 
@@ -125,9 +137,63 @@ def cmd_filter(args: argparse.Namespace) -> int:
     print(f"crossover {fc:g} Hz, {method}, dt {d.sampling.dt_s:g} s")
     print(f"  coefficients  b0={c.b0:.9g} b1={c.b1:.9g} g0={c.g0:.9g} g1={c.g1:.9g}")
     print(f"  -3 dB         {minus3db_hz(from_mag):.6g} Hz (discrete low-pass)")
-    print(f"  heading noise {noise.total_deg:.4f} deg rms (gyro {noise.from_gyro_deg:.4f}, "
-          f"MMC {noise.from_mag_deg:.4f}; MMC azimuth noise {mag_deg:.3f} deg per sample)")
+    print(
+        f"  heading noise {noise.total_deg:.4f} deg rms (gyro {noise.from_gyro_deg:.4f}, "
+        f"MMC {noise.from_mag_deg:.4f}; MMC azimuth noise {mag_deg:.3f} deg per sample)"
+    )
     print(f"  gyro bias     {gyro_bias_error_deg(fc, 0.1):.3f} deg steady error per 0.1 dps")
+    return 0
+
+
+def cmd_generate(args: argparse.Namespace) -> int:
+    import difflib
+    import time
+    from pathlib import Path
+
+    from .codegen.generate import DEFAULT_OUT, export, write
+
+    d = _load_design(args.design)
+    say = _progress(args.quiet)
+    t0 = time.perf_counter()
+    exp = export(d, progress=say)
+    if args.check:
+        out = Path(args.out) if args.out else DEFAULT_OUT
+        stale = []
+        for name, text in exp.files.items():
+            p = out / name
+            old = p.read_text(encoding="utf-8") if p.exists() else ""
+            if old != text:
+                stale.append(name)
+                diff = difflib.unified_diff(
+                    old.splitlines(True),
+                    text.splitlines(True),
+                    f"{p} (committed)",
+                    f"{p} (regenerated)",
+                    n=2,
+                )
+                sys.stdout.writelines(list(diff)[:60])
+        extra = sorted(p.name for p in out.glob("inc_*") if p.name not in exp.files)
+        for name in extra:
+            print(f"{out / name}: no longer generated")
+        if stale or extra:
+            print(
+                f"inclino: error: {out} differs from the models in {len(stale) + len(extra)} "
+                "file(s); run `make generate` and commit the result",
+                file=sys.stderr,
+            )
+            return 1
+        print(f"{out}: up to date ({len(exp.files)} files)")
+        return 0
+    out = Path(args.out) if args.out else DEFAULT_OUT
+    write(exp, out)
+    dt = time.perf_counter() - t0
+    print(f"generated {len(exp.irs)} blocks, {len(exp.files)} files into {out} in {dt:.2f} s")
+    for ir in exp.irs:
+        outs = ", ".join(
+            f"{s.name} {s.fmt.describe().split(' ')[0]} <= {s.error:.3g} {s.unit}"
+            for s in ir.outputs
+        )
+        print(f"  {ir.instance:<24} {len(ir.ops):3d} ops  {outs}")
     return 0
 
 
@@ -157,6 +223,12 @@ def build_parser() -> argparse.ArgumentParser:
     add("design", cmd_design, "check the design file and print what follows from it")
     sp = add("blocks", cmd_blocks, "list the model blocks the code generator lowers")
     sp.add_argument("-v", "--verbose", action="store_true", help="show every signal")
+    sp = add("generate", cmd_generate, "generate the fixed-point C, headers and manifest.json")
+    sp.add_argument("--out", metavar="DIR", help="output folder (default generated/)")
+    sp.add_argument(
+        "--check", action="store_true", help="do not write: fail with a diff if the folder differs"
+    )
+    sp.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     sp = add("filter", cmd_filter, "complementary-filter analysis for a crossover")
     sp.add_argument("--crossover-hz", type=float, default=None, help="default: design.toml")
     sp.add_argument("--method", default=None, help="discretisation (default: design.toml)")
@@ -164,6 +236,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    from .codegen.errors import CodegenError
     from .models.blocks import ModelError
     from .models.design import DesignError
     from .models.plant.scenario import ScenarioError
@@ -172,7 +245,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.func(args))
-    except (DesignError, ScenarioError, ModelError) as exc:
+    except (DesignError, ScenarioError, ModelError, CodegenError) as exc:
         print(f"inclino: error: {exc}", file=sys.stderr)
         return 2
     except BrokenPipeError:
@@ -187,4 +260,3 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 if __name__ == "__main__":  # pragma: no cover
     raise SystemExit(main())
-

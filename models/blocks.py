@@ -41,6 +41,10 @@ class Block:
         parameters: names of inputs that are parameters (calibration, coefficients).
         states: new-state output name -> previous-state input name.
         angle_outputs: outputs that are angles wrapped to 0..360 deg (binary angles in C).
+        angle_inputs: signal inputs that are such angles (states of angle outputs are too).
+        runs: "per_sample" for blocks in the per-sample update, "per_batch" for blocks
+            run once per calibration batch (the finalize steps; division by a
+            non-constant is allowed there, ARCHITECTURE.md "Fixed-point rules").
     """
 
     name: str
@@ -51,8 +55,18 @@ class Block:
     parameters: tuple[str, ...] = ()
     states: dict[str, str] = field(default_factory=dict)
     angle_outputs: tuple[str, ...] = ()
+    angle_inputs: tuple[str, ...] = ()
+    runs: str = "per_sample"
 
     def __post_init__(self) -> None:
+        if self.runs not in ("per_sample", "per_batch"):
+            raise ModelError(f"block {self.name}: runs = {self.runs!r}")
+        for a in self.angle_outputs:
+            if a not in self.function.name_out():
+                raise ModelError(f"block {self.name}: angle output {a!r} is not an output")
+        for a in self.angle_inputs:
+            if a not in self.function.name_in():
+                raise ModelError(f"block {self.name}: angle input {a!r} is not an input")
         names = set(self.function.name_in()) | set(self.function.name_out())
         missing = names - set(self.units)
         if missing:
@@ -71,6 +85,12 @@ class Block:
                 raise ModelError(
                     f"block {self.name}: output {self.function.name_out(i)} not scalar"
                 )
+
+    @property
+    def all_angle_inputs(self) -> set[str]:
+        """Angle inputs, including the previous-state inputs of angle outputs."""
+        prev = {self.states[o] for o in self.angle_outputs if o in self.states}
+        return set(self.angle_inputs) | prev
 
     @property
     def inputs(self) -> list[str]:

@@ -422,6 +422,7 @@ def accel_offset_finalize(design: Design) -> Block:
     units["n"] = "1"
     return Block(
         name="accel_offset_finalize",
+        runs="per_batch",
         function=scalar_function("accel_offset_finalize", inputs, outputs),
         equations=("(1.4)",),
         summary=f"accelerometer offsets = mean at rest, {g_axis} less 1 g",
@@ -441,6 +442,7 @@ def gyro_offset_finalize() -> Block:
     units["n"] = "1"
     return Block(
         name="gyro_offset_finalize",
+        runs="per_batch",
         function=scalar_function("gyro_offset_finalize", inputs, outputs),
         equations=("(1.8)",),
         summary="gyroscope offsets = mean at rest",
@@ -529,6 +531,7 @@ def mag_hard_iron_finalize() -> Block:
     }
     return Block(
         name="mag_hard_iron_finalize",
+        runs="per_batch",
         function=scalar_function("mag_hard_iron_finalize", inputs, outputs),
         equations=("(1.11)",),
         summary="hard-iron offsets = (max + min) / 2",
@@ -558,6 +561,7 @@ def mag_soft_iron_finalize(axes: MagAxes = "xyz") -> Block:
     units.update({n: "1" for n in outputs})
     return Block(
         name=name,
+        runs="per_batch",
         function=scalar_function(name, inputs, outputs),
         equations=("(1.19)", "(1.20)", "(1.21)"),
         summary=f"per-axis soft-iron scales avg / delta over {', '.join(use)}",

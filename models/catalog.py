@@ -27,6 +27,16 @@ def all_blocks(design: Design) -> list[Block]:
     return out
 
 
+def block_sources(design: Design) -> dict[str, str]:
+    """Block name -> the model file that defines it (e.g. ``models/attitude.py``)."""
+    out: dict[str, str] = {}
+    for module in MODULES:
+        stem = module.__name__.rsplit(".", 1)[-1]
+        for blk in module.blocks(design):
+            out[blk.name] = f"models/{stem}.py"
+    return out
+
+
 def block(design: Design, name: str) -> Block:
     """One block by name; an unknown name lists the known ones."""
     blocks = {b.name: b for b in all_blocks(design)}

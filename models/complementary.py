@@ -158,6 +158,7 @@ def complementary_filter_block(design: Design) -> Block:
         units=units,
         states=states,
         angle_outputs=angle_outputs,
+        angle_inputs=("mag_azimuth_deg",),
     )
 
 

@@ -147,6 +147,28 @@ class EarthField:
 
 
 @dataclass(frozen=True)
+class Operating:
+    """Operating conditions the generated code's error bounds assume."""
+
+    accel_min_g: float
+    pitch_max_deg: float
+    mmc_horizontal_min_gauss: float
+    bm_horizontal_min_ut: float
+    error_horizon_s: float
+
+
+@dataclass(frozen=True)
+class CodegenTargets:
+    """Error targets the fixed-point formats must meet, and the range margin."""
+
+    angle_error_deg: float
+    count_error: float
+    rate_error_dps: float
+    scale_error: float
+    range_margin: float
+
+
+@dataclass(frozen=True)
 class Design:
     sampling: Sampling
     filter: FilterDesign
@@ -156,6 +178,9 @@ class Design:
     bm1422: BmConfig
     output: OutputConfig
     earth_field: EarthField
+    operating: Operating
+    codegen: CodegenTargets
+    ranges: tuple[tuple[str, float, float], ...]  # (pattern, min, max), file order
     source: str
     sha256: str
 
@@ -220,15 +245,56 @@ _SCHEMA: dict[str, dict[str, Check]] = {
         "total_ut": _number(0.0, 100.0),
         "inclination_deg": _number(-90.0, 90.0, lo_open=False),
     },
+    "operating": {
+        "accel_min_g": _number(0.0, 2.0),
+        "pitch_max_deg": _number(0.0, 89.0),
+        "mmc_horizontal_min_gauss": _number(0.0, 30.0),
+        "bm_horizontal_min_ut": _number(0.0, 1000.0),
+        "error_horizon_s": _number(0.0, 1e7),
+    },
+    "codegen": {
+        "angle_error_deg": _number(0.0, 10.0),
+        "count_error": _number(0.0, 100.0),
+        "rate_error_dps": _number(0.0, 10.0),
+        "scale_error": _number(0.0, 0.1),
+        "range_margin": _number(0.0, 10.0, lo_open=False),
+    },
 }
+#: sections that hold free-form keys (validated by their consumer)
+_FREE_SECTIONS = ("ranges",)
+
+
+def _ranges(data: Mapping[str, Any], where: str) -> tuple[tuple[str, float, float], ...]:
+    table = data.get("ranges", {})
+    if not isinstance(table, dict):
+        raise DesignError(f"{where}: [ranges] must be a table, got {table!r}")
+    out = []
+    for key, val in table.items():
+        ok = (
+            isinstance(val, list)
+            and len(val) == 2
+            and all(isinstance(v, int | float) and not isinstance(v, bool) for v in val)
+            and all(math.isfinite(v) for v in val)
+            and val[0] < val[1]
+        )
+        if not ok:
+            raise DesignError(
+                f"{where}: ranges.{key} = {val!r}: expected [min, max] with min < max"
+            )
+        if "." not in key:
+            raise DesignError(
+                f"{where}: ranges.{key}: expected a key \"instance.signal\" (patterns allowed)"
+            )
+        out.append((key, float(val[0]), float(val[1])))
+    return tuple(out)
 
 
 def _validated(data: Mapping[str, Any], where: str) -> dict[str, dict[str, Any]]:
     for section in data:
-        if section not in _SCHEMA:
+        if section not in _SCHEMA and section not in _FREE_SECTIONS:
             raise DesignError(
                 f"{where}: unknown section [{section}]; expected one of "
-                + ", ".join(f"[{s}]" for s in _SCHEMA)
+                + ", ".join(f"[{s}]" for s in (*_SCHEMA, *_FREE_SECTIONS))
             )
     out: dict[str, dict[str, Any]] = {}
     for section, fields in _SCHEMA.items():
@@ -284,6 +350,9 @@ def parse_design(text: str, where: str = "design.toml") -> Design:
         earth_field=EarthField(
             float(v["earth_field"]["total_ut"]), float(v["earth_field"]["inclination_deg"])
         ),
+        operating=Operating(**{k: float(x) for k, x in v["operating"].items()}),
+        codegen=CodegenTargets(**{k: float(x) for k, x in v["codegen"].items()}),
+        ranges=_ranges(data, where),
         source=where,
         sha256=hashlib.sha256(text.encode("utf-8")).hexdigest(),
     )

@@ -1,0 +1,280 @@
+"""The C emitter: lowered blocks -> plain template data -> C files (templates/c/).
+
+The emitter prepares names, C literals and the per-op facts a template needs
+(which helper serves which C types); every line of C is written by a Jinja2
+template (``StrictUndefined``). No format or arithmetic decision is taken here:
+those were taken by :mod:`.formats` and are in the IR.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import jinja2
+
+import inclino
+
+from .fmt import CTYPE_BITS, container_range
+from .ir import BlockIR, Op, Signal
+
+
+def environment() -> jinja2.Environment:
+    return jinja2.Environment(
+        loader=jinja2.FileSystemLoader(inclino.REPO_ROOT / "templates"),
+        undefined=jinja2.StrictUndefined,
+        keep_trailing_newline=True,
+        trim_blocks=True,
+        lstrip_blocks=True,
+        autoescape=False,
+    )
+
+
+def c_literal(value: int, ctype: str) -> str:
+    """An integer constant of the given C type, free of implementation-defined forms."""
+    bits, signed = CTYPE_BITS[ctype]
+    lo, hi = container_range(bits, signed)
+    if not lo <= value <= hi:
+        raise ValueError(f"{value} does not fit {ctype}")
+    if ctype == "int16_t":
+        return "INT16_MIN" if value == lo else f"(int16_t){value}"
+    if ctype == "uint16_t":
+        return f"(uint16_t){value}u"
+    if ctype == "int32_t":
+        return "INT32_MIN" if value == lo else f"INT32_C({value})"
+    return f"UINT32_C({value})"
+
+
+def _g(x: float) -> str:
+    return f"{x:.9g}"
+
+
+class _Names:
+    """C spellings of the IR's load and store places for one block."""
+
+    def __init__(self, ir: BlockIR) -> None:
+        self.prev_to_out = {prev: out for out, prev in ir.state_pairs.items()}
+
+    def src(self, place: str) -> str:
+        kind, name = place.split(".", 1)
+        if kind == "in":
+            return f"in->{name}"
+        if kind == "p":
+            return f"params->{name}"
+        if kind == "s":
+            return f"state->{self.prev_to_out[name]}"
+        raise ValueError(place)
+
+    def dst(self, place: str) -> str:
+        kind, name = place.split(".", 1)
+        if kind == "out":
+            return f"out->{name}"
+        raise ValueError(place)
+
+
+def op_data(op: Op, types: dict[str, str], names: _Names) -> dict[str, Any]:
+    """The template variables of one op."""
+    d: dict[str, Any] = {
+        "kind": op.kind,
+        "dst": op.dst,
+        "ctype": op.ctype,
+        "note": op.note.replace("*/", "* /"),
+        "args": [] if op.kind == "load" else [{"name": a, "ctype": types[a]} for a in op.args],
+        "modular": op.modular,
+        "sat": False,
+    }
+    bits, signed = CTYPE_BITS[op.ctype]
+    tlo, thi = container_range(bits, signed)
+    if op.kind == "load":
+        d["src"] = names.src(op.args[0])
+    elif op.kind == "const":
+        d["literal"] = c_literal(op.imm[0], op.ctype)
+    elif op.kind == "conv":
+        n, sat = op.imm
+        src = types[op.args[0]]
+        d["rshift"] = max(n, 0)
+        d["lshift"] = max(-n, 0)
+        d["unsigned_work"] = src == "uint32_t" or (op.ctype == "uint32_t" and n < 0)
+        _clamp(d, bool(sat), "uint32_t" if d["unsigned_work"] else "int32_t", tlo, thi)
+    elif op.kind == "mulc":
+        c, cbits, n, sat = op.imm
+        src = types[op.args[0]]
+        if n < 0:
+            raise ValueError(f"mulc with a left shift ({op})")
+        d["helper"] = (
+            "mul16x16"
+            if cbits == 16 and src == "int16_t"
+            else "mul32x16"
+            if cbits == 16
+            else "mul32x32"
+        )
+        d["c_literal"] = c_literal(c, "int16_t" if cbits == 16 else "int32_t")
+        d["shift"] = n
+        _clamp(d, bool(sat), "int32_t", tlo, thi)
+    elif op.kind == "mul":
+        n, sat = op.imm
+        ta, tb = types[op.args[0]], types[op.args[1]]
+        if ta == "int16_t" and tb == "int16_t":
+            d["helper"] = "mul16x16"
+        elif tb == "int16_t":
+            d["helper"], d["wide"], d["narrow16"] = "mul32x16", op.args[0], op.args[1]
+        elif ta == "int16_t":
+            d["helper"], d["wide"], d["narrow16"] = "mul32x16", op.args[1], op.args[0]
+        else:
+            d["helper"] = "mul32x32"
+        d["shift"] = n
+        _clamp(d, bool(sat), "int32_t", tlo, thi)
+    elif op.kind in ("add", "sub", "neg"):
+        d["unsigned_work"] = op.modular or not signed
+    elif op.kind == "div":
+        n, sat = op.imm
+        d["shift"] = n
+        _clamp(d, bool(sat), "int32_t", tlo, thi)
+    elif op.kind == "atan2":
+        d["bits"] = bits
+    elif op.kind == "wrap":
+        d["rshift"] = op.imm[0]
+    elif op.kind == "sat":
+        lo, hi = op.imm
+        d["lo"], d["hi"] = c_literal(lo, op.ctype), c_literal(hi, op.ctype)
+    elif op.kind == "store":
+        d["target"] = names.dst(op.dst)
+    return d
+
+
+def _clamp(d: dict[str, Any], sat: bool, work: str, tlo: int, thi: int) -> None:
+    """Saturation bounds in the work type; a side the work type cannot pass is left out."""
+    d["sat"] = sat
+    if sat:
+        wlo, whi = container_range(*CTYPE_BITS[work])
+        d["lo"] = c_literal(tlo, work) if wlo < tlo else ""
+        d["hi"] = c_literal(thi, work) if thi < whi else ""
+
+
+def _signal_row(s: Signal) -> dict[str, str]:
+    extra = []
+    if s.modular:
+        extra.append("binary angle: wraps at 360 deg")
+    if s.saturated:
+        extra.append("saturated to its design range")
+    if s.design_range is not None and s.derived_range is not None:
+        extra.append(f"derived range [{_g(s.derived_range[0])}, {_g(s.derived_range[1])}]")
+    if s.default is not None:
+        extra.append(f"default {_g(s.default)}")
+    rng = "wraps at 360 deg" if s.modular else f"range [{_g(s.lo)}, {_g(s.hi)}]"
+    return {
+        "role": {"input": "in", "param": "param", "state": "state", "output": "out"}[s.role],
+        "name": s.name,
+        "ctype": s.ctype,
+        "lsb": _g(s.fmt.scale),
+        "unit": s.unit,
+        "range": rng,
+        "error": _g(s.error) if s.role == "output" else "",
+        "extra": "; ".join(extra),
+    }
+
+
+def _field(s: Signal) -> dict[str, str]:
+    fmt = "binary angle" if s.modular else s.fmt.describe().split(" ", 1)[1]
+    doc = f"{fmt}, 1 LSB = {_g(s.fmt.scale)} {s.unit}"
+    if s.role == "output" and s.error:
+        doc += f", error <= {_g(s.error)} {s.unit}"
+    return {"ctype": s.ctype, "name": s.name, "doc": doc}
+
+
+def block_data(ir: BlockIR, source: str, initial: dict[str, float]) -> dict[str, Any]:
+    """The template variables of one block (header and source)."""
+    prefix = f"inc_{ir.instance}"
+    names = _Names(ir)
+    types: dict[str, str] = {}
+    ops: list[dict[str, Any]] = []
+    for op in ir.ops:
+        ops.append(op_data(op, types, names))
+        types[op.dst] = op.ctype
+    state_fields = [
+        replace_role(next(s for s in ir.outputs if s.name == out)) for out in ir.state_pairs
+    ]
+    structs = [
+        {"name": f"{prefix}_in_t", "doc": "inputs", "fields": [_field(s) for s in ir.inputs]},
+    ]
+    if ir.params:
+        structs.append(
+            {
+                "name": f"{prefix}_params_t",
+                "doc": "parameters (calibration data)",
+                "fields": [_field(s) for s in ir.params],
+            }
+        )
+    if state_fields:
+        structs.append(
+            {
+                "name": f"{prefix}_state_t",
+                "doc": "state, kept between steps",
+                "fields": [_field(s) for s in state_fields],
+            }
+        )
+    structs.append(
+        {"name": f"{prefix}_out_t", "doc": "outputs", "fields": [_field(s) for s in ir.outputs]}
+    )
+    sig = []
+    if state_fields:
+        sig.append(f"{prefix}_state_t *state")
+    if ir.params:
+        sig.append(f"const {prefix}_params_t *params")
+    sig += [f"const {prefix}_in_t *in", f"{prefix}_out_t *out"]
+    init = []
+    for s in state_fields:
+        v = initial.get(s.name, 0.0)
+        raw = round(v / s.fmt.scale) % (1 << s.fmt.bits) if s.modular else round(v / s.fmt.scale)
+        init.append(
+            {"name": s.name, "literal": c_literal(raw, s.ctype), "doc": f"{_g(v)} {s.unit}"}
+        )
+    table = [_signal_row(s) for s in (*ir.inputs, *ir.params, *ir.outputs)]
+    step_doc = [
+        f"Reads in{', params' if ir.params else ''}"
+        f"{', state' if state_fields else ''}; writes out"
+        f"{' and the new state' if state_fields else ''}."
+    ]
+    step_doc += [f"Note: {n}." for n in ir.notes]
+    return {
+        "instance": ir.instance,
+        "guard": ir.instance.upper(),
+        "prefix": prefix,
+        "block": ir.block,
+        "source": source,
+        "summary": ir.summary,
+        "equations": " ".join(ir.equations) or "(no equation number)",
+        "operating": ir.operating,
+        "runs": ir.runs,
+        "table": table,
+        "structs": structs,
+        "has_state": bool(state_fields),
+        "init": init,
+        "init_doc": ", ".join(f"{i['name']} = {i['doc']}" for i in init),
+        "signature": ", ".join(sig),
+        "step_doc": step_doc,
+        "ops": ops,
+        "state_updates": list(ir.state_pairs),
+        "uses_kernels": bool(ir.kernels),
+    }
+
+
+def replace_role(s: Signal) -> Signal:
+    from dataclasses import replace
+
+    return replace(s, role="state")
+
+
+def defaults_data(ir: BlockIR, defaults: dict[str, float]) -> dict[str, Any] | None:
+    """The default parameter struct of one block, or None when it has no parameters."""
+    if not ir.params:
+        return None
+    fields = []
+    for s in ir.params:
+        v = s.default if s.default is not None else defaults.get(s.name, 0.0)
+        raw = round(v / s.fmt.scale)
+        fields.append({"name": s.name, "value": _g(v), "literal": c_literal(raw, s.ctype)})
+    return {
+        "type": f"inc_{ir.instance}_params_t",
+        "name": f"INC_{ir.instance.upper()}_DEFAULT_PARAMS",
+        "fields": fields,
+    }

@@ -1,0 +1,211 @@
+"""``inclino generate``: design.toml + models -> generated/ (C, headers, manifest).
+
+The whole export is a pure function of design.toml, the model sources, the
+templates and the generator: files are written in a fixed order, with no dates,
+paths or machine facts in them, so regenerating gives byte-identical files.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+from inclino.models.catalog import block_sources
+from inclino.models.design import Design
+from inclino.models.system import FreeParameter, Instance, check_design_ranges, raw_sources, system
+
+import inclino
+
+from . import kernels
+from .emit import block_data, defaults_data, environment
+from .formats import lower_instance, signals_of, source_signal
+from .ir import BlockIR, Signal
+
+GENERATOR_VERSION = inclino.__version__
+DEFAULT_OUT = inclino.REPO_ROOT / "generated"
+#: files whose content enters the manifest's input hash
+_HASHED = ("models", "codegen", "templates")
+
+
+@dataclass
+class Export:
+    irs: list[BlockIR]
+    files: dict[str, str]  # file name -> text
+
+
+def inputs_hash(design: Design) -> str:
+    """sha256 over design.toml and every model, generator and template source file."""
+    h = hashlib.sha256()
+    h.update(design.sha256.encode())
+    root = inclino.REPO_ROOT
+    for folder in _HASHED:
+        for p in sorted((root / folder).rglob("*")):
+            if p.is_file() and p.suffix in (".py", ".j2", ".toml") and "tests" not in p.parts:
+                h.update(p.relative_to(root).as_posix().encode())
+                h.update(p.read_bytes())
+    return h.hexdigest()
+
+
+def lower_system(design: Design, progress: Callable[[str], None] | None = None) -> list[BlockIR]:
+    """Formats and IR for every instance, in data-flow order."""
+    check_design_ranges(design)
+    upstream: dict[str, Signal] = {n: source_signal(n, s) for n, s in raw_sources(design).items()}
+    irs = []
+    insts = system(design)
+    for k, inst in enumerate(insts, start=1):
+        if progress:
+            progress(f"[{k}/{len(insts)}] {inst.name}")
+        ir = lower_instance(design, inst, upstream)
+        upstream.update(signals_of(ir))
+        irs.append(ir)
+    return irs
+
+
+def _signal_json(s: Signal) -> dict[str, object]:
+    d: dict[str, object] = {
+        "name": s.name,
+        "unit": s.unit,
+        "format": s.fmt.to_json(),
+        "range": [s.lo, s.hi],
+        "binary_angle": s.modular,
+    }
+    if s.role == "output":
+        d["error_bound"] = s.error
+    if s.design_range is not None:
+        d["design_range"] = list(s.design_range)
+    if s.derived_range is not None:
+        d["derived_range"] = list(s.derived_range)
+    if s.saturated:
+        d["saturated"] = True
+    if s.default is not None:
+        d["default"] = s.default
+    return d
+
+
+def manifest(design: Design, irs: list[BlockIR], insts: list[Instance]) -> dict[str, object]:
+    by_name = {i.name: i for i in insts}
+    blocks = []
+    for ir in irs:
+        inst = by_name[ir.instance]
+        blocks.append(
+            {
+                "instance": ir.instance,
+                "block": ir.block,
+                "equations": list(ir.equations),
+                "summary": ir.summary,
+                "runs": ir.runs,
+                "files": [f"inc_{ir.instance}.h", f"inc_{ir.instance}.c"],
+                "functions": {
+                    "init": f"inc_{ir.instance}_init" if ir.states else None,
+                    "step": f"inc_{ir.instance}_step",
+                },
+                "inputs": [_signal_json(s) | {"source": inst.inputs[s.name]} for s in ir.inputs],
+                "params": [
+                    _signal_json(s)
+                    | {
+                        "source": (
+                            inst.parameters[s.name]
+                            if isinstance(inst.parameters[s.name], str)
+                            else "free"
+                        )
+                    }
+                    for s in ir.params
+                ],
+                "states": [
+                    _signal_json(s) | {"initial": inst.initial_state.get(o, 0.0)}
+                    for o, s in zip(ir.state_pairs, ir.states, strict=True)
+                ],
+                "outputs": [_signal_json(s) for s in ir.outputs],
+                "operating": ir.operating,
+                "ops": len(ir.ops),
+                "kernels": sorted(ir.kernels),
+                "notes": ir.notes,
+            }
+        )
+    return {
+        "generator": "inclino",
+        "generator_version": GENERATOR_VERSION,
+        "design_file": "models/design.toml",
+        "design_sha256": design.sha256,
+        "inputs_sha256": inputs_hash(design),
+        "sample_rate_hz": design.sampling.sample_rate_hz,
+        "crossover_hz": design.filter.crossover_hz,
+        "discretisation": design.filter.discretisation,
+        "azimuth_convention": design.output.azimuth_convention,
+        "error_targets": {
+            "angle_deg": design.codegen.angle_error_deg,
+            "count": design.codegen.count_error,
+            "rate_dps": design.codegen.rate_error_dps,
+            "scale": design.codegen.scale_error,
+        },
+        "error_horizon_s": design.operating.error_horizon_s,
+        "kernels": {
+            "atan2_bam16_error_deg": kernels.ATAN2_BAM16_ERROR_BOUND_DEG,
+            "atan2_bam32_error_deg": kernels.ATAN2_BAM32_ERROR_BOUND_DEG,
+            "atan2_iterations": kernels.ATAN2_ITERATIONS,
+            "isqrt32": "floor, exact",
+        },
+        "blocks": blocks,
+    }
+
+
+def export(design: Design, progress: Callable[[str], None] | None = None) -> Export:
+    """Everything generated/ holds, as text, without writing it."""
+    insts = system(design)
+    irs = lower_system(design, progress)
+    env = environment()
+    sources = block_sources(design)
+    files: dict[str, str] = dict(kernels.render_runtime(GENERATOR_VERSION))
+    by_name = {i.name: i for i in insts}
+    defaults = []
+    for ir in irs:
+        inst = by_name[ir.instance]
+        data = block_data(ir, sources[ir.block], inst.initial_state)
+        ctx = {"b": data, "generator_version": GENERATOR_VERSION}
+        files[f"inc_{ir.instance}.h"] = env.get_template("c/block.h.j2").render(**ctx)
+        files[f"inc_{ir.instance}.c"] = env.get_template("c/block.c.j2").render(**ctx)
+        free = {p: v.default for p, v in inst.parameters.items() if isinstance(v, FreeParameter)}
+        dd = defaults_data(ir, {**inst.defaults, **free})
+        if dd:
+            defaults.append(dd)
+    common = {
+        "generator_version": GENERATOR_VERSION,
+        "design_file": "models/design.toml",
+        "design_sha256": design.sha256,
+    }
+    files["inc_blocks.h"] = env.get_template("c/inc_blocks.h.j2").render(
+        blocks=[ir.instance for ir in irs],
+        summaries={ir.instance: ir.summary for ir in irs},
+        **common,
+    )
+    files["inc_defaults.h"] = env.get_template("c/inc_defaults.h.j2").render(
+        defaults=defaults, **common
+    )
+    files["inc_defaults.c"] = env.get_template("c/inc_defaults.c.j2").render(
+        defaults=defaults, **common
+    )
+    files["manifest.json"] = (
+        json.dumps(manifest(design, irs, insts), indent=2, sort_keys=False) + "\n"
+    )
+    return Export(irs, dict(sorted(files.items())))
+
+
+def write(exp: Export, out_dir: Path) -> list[Path]:
+    """Write the export into ``out_dir``, removing generated files no longer produced."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    written = []
+    for name, text in exp.files.items():
+        p = out_dir / name
+        p.write_text(text, encoding="utf-8", newline="\n")
+        written.append(p)
+    for p in out_dir.iterdir():
+        if (
+            p.is_file()
+            and p.name not in exp.files
+            and (p.name.startswith("inc_") or p.name == "manifest.json")
+        ):
+            p.unlink()
+    return written

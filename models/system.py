@@ -1,0 +1,283 @@
+"""The device's signal flow: which block instances run and what feeds each input.
+
+A block (models/catalog.py) is a CasADi Function; an *instance* is one use of it in
+the firmware, with its inputs wired to a raw sensor channel or to another
+instance's output, and its parameters to a calibration result or to a free,
+declared value. The same block can run twice with different formats (the MMC and
+the BM go through the same calibration blocks), so the code generator emits one
+C module per instance, named after it.
+
+The order of :func:`system` is the data-flow order: every input refers to a raw
+source or to an instance listed before it. Ranges come from here: raw sources carry
+their sensor's count range, accumulator states the bound that follows from
+``sampling.calibration_samples``, free parameters a declared range; design.toml's
+``[ranges]`` overrides any signal ("instance.signal").
+"""
+
+from __future__ import annotations
+
+import fnmatch
+import math
+from dataclasses import dataclass, field
+
+from .blocks import Block, ModelError
+from .catalog import all_blocks
+from .design import Design, DesignError
+
+
+@dataclass(frozen=True)
+class Source:
+    """A raw sensor channel: integer counts in a register of ``ctype``."""
+
+    name: str  # "raw.accel_x"
+    ctype: str  # "int16_t" | "uint16_t" | "int32_t" | "uint32_t"
+    lo: int
+    hi: int
+    unit: str = "count"
+
+
+@dataclass(frozen=True)
+class FreeParameter:
+    """A parameter with no producer in the system: a declared range and default."""
+
+    lo: float
+    hi: float
+    default: float
+
+
+@dataclass(frozen=True)
+class Instance:
+    """One use of a block.
+
+    Attributes:
+        name: instance name (C module ``inc_<name>``).
+        block: the model block.
+        inputs: signal input -> "raw.<channel>" or "<instance>.<output>".
+        parameters: parameter -> "<instance>.<output>" (a calibration result) or a
+            :class:`FreeParameter`.
+        state_ranges: non-angle state output -> (min, max) bound of the state.
+        atan2_min_radius: for each atan2 of the block, in graph order, the least
+            radius |(y, x)| of its arguments under design.toml's [operating]
+            conditions (the error bound of an atan2 grows as 1 / radius).
+        sqrt_min: for each sqrt of the block, in graph order, the least value of the
+            root under the operating conditions, or 0 (none known); with it the
+            root's rounding is a relative error, which an atan2 tolerates well.
+        operating: the condition each radius assumes, in words (for the manifest).
+        initial_state: state output -> value before the first step (default 0).
+        defaults: parameter -> value used when no calibration is stored (connected
+            parameters; a free parameter carries its own default).
+    """
+
+    name: str
+    block: Block
+    inputs: dict[str, str]
+    parameters: dict[str, str | FreeParameter] = field(default_factory=dict)
+    state_ranges: dict[str, tuple[float, float]] = field(default_factory=dict)
+    atan2_min_radius: tuple[float, ...] = ()
+    sqrt_min: tuple[float, ...] = ()
+    operating: str = ""
+    initial_state: dict[str, float] = field(default_factory=dict)
+    defaults: dict[str, float] = field(default_factory=dict)
+
+
+def raw_sources(design: Design) -> dict[str, Source]:
+    """The raw channels with their register types and count ranges."""
+    src: dict[str, Source] = {}
+    for a in "xyz":
+        src[f"raw.accel_{a}"] = Source(f"raw.accel_{a}", "int16_t", -32768, 32767)
+        src[f"raw.gyro_{a}"] = Source(f"raw.gyro_{a}", "int16_t", -32768, 32767)
+        mmc_type = "uint16_t" if design.mmc5633.resolution_bits <= 16 else "uint32_t"
+        src[f"raw.mmc_{a}"] = Source(f"raw.mmc_{a}", mmc_type, 0, design.mmc5633.max_count)
+        bm_max = design.bm1422.max_count
+        src[f"raw.bm_{a}"] = Source(f"raw.bm_{a}", "int16_t", -bm_max, bm_max)
+    return src
+
+
+def _xyz(prefix: str, target: str, suffix: str = "_cnt") -> dict[str, str]:
+    return {f"{prefix}{a}{suffix}": target.format(a=a) for a in "xyz"}
+
+
+def system(design: Design) -> list[Instance]:
+    """The device's instances in data-flow order."""
+    b = {blk.name: blk for blk in all_blocks(design)}
+    n_max = float(design.sampling.calibration_samples)
+    op = design.operating
+    acc_min = op.accel_min_g * design.accel.lsb_per_g
+    mmc_h = op.mmc_horizontal_min_gauss * design.mmc5633.counts_per_gauss
+    bm_h = op.bm_horizontal_min_ut * design.bm1422.lsb_per_ut
+    cos_pitch = math.cos(math.radians(op.pitch_max_deg))
+    out: list[Instance] = []
+
+    def accumulate(name: str, part: str) -> Instance:
+        rng = {f"sum_{a}_cnt": (-32768.0 * n_max, 32767.0 * n_max) for a in "xyz"}
+        rng["n"] = (0.0, n_max)
+        return Instance(
+            name,
+            b["imu_offset_accumulate"],
+            {f"{a}_cnt": f"raw.{part}_{a}" for a in "xyz"},
+            state_ranges=rng,
+        )
+
+    out.append(accumulate("accel_offset_accumulate", "accel"))
+    out.append(accumulate("gyro_offset_accumulate", "gyro"))
+    for part, blk in (("accel", "accel_offset_finalize"), ("gyro", "gyro_offset_finalize")):
+        src = f"{part}_offset_accumulate"
+        ins = {f"sum_{a}_cnt": f"{src}.sum_{a}_cnt" for a in "xyz"} | {"n": f"{src}.n"}
+        out.append(Instance(f"{part}_offset_finalize", b[blk], ins))
+    out.append(
+        Instance(
+            "accel_offset_apply",
+            b["accel_offset_apply"],
+            _xyz("a", "raw.accel_{a}"),
+            {f"a{a}_offset_cnt": f"accel_offset_finalize.a{a}_offset_cnt" for a in "xyz"},
+        )
+    )
+    out.append(
+        Instance(
+            "gyro_offset_apply",
+            b["gyro_offset_apply"],
+            _xyz("g", "raw.gyro_{a}"),
+            {f"g{a}_offset_cnt": f"gyro_offset_finalize.g{a}_offset_cnt" for a in "xyz"},
+        )
+    )
+    out.append(
+        Instance("gyro_to_dps", b["gyro_to_dps"], _xyz("g", "gyro_offset_apply.g{a}_cal_cnt"))
+    )
+    out.append(
+        Instance(
+            "attitude",
+            b["attitude"],
+            _xyz("a", "accel_offset_apply.a{a}_cal_cnt"),
+            atan2_min_radius=(acc_min, acc_min, acc_min),
+            operating=f"|a| >= {op.accel_min_g:g} g ({acc_min:g} counts)",
+        )
+    )
+    for part, h_min, unit in (("mmc", mmc_h, "gauss"), ("bm", bm_h, "uT")):
+        raw_c = f"raw.{part}_{{a}}"
+        minmax = f"{part}_minmax"
+        src = raw_sources(design)[f"raw.{part}_x"]
+        init = {f"min_{a}_cnt": float(src.hi) for a in "xyz"}
+        init |= {f"max_{a}_cnt": float(src.lo) for a in "xyz"}
+        out.append(
+            Instance(minmax, b["mag_minmax_accumulate"], _xyz("m", raw_c), initial_state=init)
+        )
+        mm = {f"{k}_{a}_cnt": f"{minmax}.{k}_{a}_cnt" for k in ("min", "max") for a in "xyz"}
+        out.append(Instance(f"{part}_hard_iron", b["mag_hard_iron_finalize"], mm))
+        mm_xy = {k: v for k, v in mm.items() if not k.endswith("z_cnt")}
+        out.append(Instance(f"{part}_soft_iron", b["mag_soft_iron_finalize_xy"], mm_xy))
+        params: dict[str, str | FreeParameter] = {
+            f"offset_{a}_cnt": f"{part}_hard_iron.offset_{a}_cnt" for a in "xyz"
+        }
+        params |= {f"scale_{a}": f"{part}_soft_iron.scale_{a}" for a in "xy"}
+        params["scale_z"] = FreeParameter(0.25, 4.0, 1.0)
+        zero_cnt = float(design.mmc5633.zero_field_count) if part == "mmc" else 0.0
+        neutral = {f"offset_{a}_cnt": zero_cnt for a in "xyz"} | {"scale_x": 1.0, "scale_y": 1.0}
+        cal = Instance(
+            f"{part}_calibrate",
+            b["mag_calibrate_apply"],
+            _xyz("m", raw_c),
+            params,
+            defaults=neutral,
+        )
+        out.append(cal)
+        zero = float(design.mmc5633.zero_field_count) if part == "mmc" else 0.0
+        span = 4096.0 if part == "mmc" else 2048.0
+        mparams: dict[str, str | FreeParameter] = {
+            f"c_{a}_cnt": FreeParameter(zero - span, zero + span, zero) for a in "xyz"
+        }
+        mparams |= {
+            f"w_{i}{j}": FreeParameter(-2.0, 2.0, 1.0 if i == j else 0.0)
+            for i in range(3)
+            for j in range(3)
+        }
+        out.append(
+            Instance(
+                f"{part}_calibrate_matrix",
+                b["mag_calibrate_matrix_apply"],
+                _xyz("m", raw_c),
+                mparams,
+            )
+        )
+        h_def = op.mmc_horizontal_min_gauss if part == "mmc" else op.bm_horizontal_min_ut
+        out.append(
+            Instance(
+                f"{part}_azimuth",
+                b["mag_azimuth"],
+                {f"m{a}_cnt": f"{part}_calibrate.m{a}_cal_cnt" for a in "xy"},
+                atan2_min_radius=(h_min,),
+                operating=f"horizontal field >= {h_def:g} {unit} ({h_min:g} counts)",
+            )
+        )
+    out.append(
+        Instance(
+            "tilt_heading",
+            b["tilt_heading"],
+            _xyz("a", "accel_offset_apply.a{a}_cal_cnt") | _xyz("m", "mmc_calibrate.m{a}_cal_cnt"),
+            # |(east, north)| = |A|^2 cos(pitch) H_level (models/azimuth.py)
+            atan2_min_radius=(acc_min * acc_min * cos_pitch * mmc_h,),
+            sqrt_min=(acc_min,),  # the root is |A|
+            operating=(
+                f"|a| >= {op.accel_min_g:g} g, |pitch| <= {op.pitch_max_deg:g} deg, "
+                f"horizontal field >= {op.mmc_horizontal_min_gauss:g} gauss"
+            ),
+        )
+    )
+    out.append(Instance("gyro_rect", b["gyro_rect"], {"gz_dps": "gyro_to_dps.gz_dps"}))
+    out.append(Instance("gyro_trap", b["gyro_trap"], {"gz_dps": "gyro_to_dps.gz_dps"}))
+    out.append(
+        Instance(
+            "comp_filter",
+            b["comp_filter"],
+            {"gz_dps": "gyro_to_dps.gz_dps", "mag_azimuth_deg": "mmc_azimuth.azimuth_deg"},
+        )
+    )
+    _check(out, design)
+    return out
+
+
+def _check(instances: list[Instance], design: Design) -> None:
+    known: set[str] = set(raw_sources(design))
+    for inst in instances:
+        blk = inst.block
+        for name in blk.signal_inputs:
+            ref = inst.inputs.get(name)
+            if ref is None:
+                raise ModelError(f"instance {inst.name}: input {name} is not connected")
+            if ref not in known:
+                raise ModelError(f"instance {inst.name}: input {name} <- {ref}: no such signal")
+        for name in blk.parameters:
+            ref = inst.parameters.get(name)
+            if ref is None:
+                raise ModelError(f"instance {inst.name}: parameter {name} is not connected")
+            if isinstance(ref, str) and ref not in known:
+                raise ModelError(f"instance {inst.name}: parameter {name} <- {ref}: no such signal")
+        known |= {f"{inst.name}.{o}" for o in blk.outputs}
+
+
+def signal_names(design: Design) -> list[str]:
+    """Every "instance.signal" of the system (inputs, parameters and outputs)."""
+    names: list[str] = []
+    for inst in system(design):
+        names += [f"{inst.name}.{n}" for n in inst.block.inputs]
+        names += [f"{inst.name}.{n}" for n in inst.block.outputs]
+    return names
+
+
+def design_range(design: Design, signal: str) -> tuple[float, float] | None:
+    """The design range of "instance.signal" from design.toml [ranges] (last match wins)."""
+    found = None
+    for pattern, lo, hi in design.ranges:
+        if fnmatch.fnmatchcase(signal, pattern):
+            found = (lo, hi)
+    return found
+
+
+def check_design_ranges(design: Design) -> None:
+    """Every [ranges] pattern must match at least one signal."""
+    names = signal_names(design)
+    for pattern, _, _ in design.ranges:
+        if not any(fnmatch.fnmatchcase(n, pattern) for n in names):
+            raise DesignError(
+                f"{design.source}: ranges.{pattern}: matches no signal of the system "
+                "(see `inclino blocks -v` and models/system.py)"
+            )
