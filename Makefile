@@ -33,7 +33,7 @@ DEBS = gcc-avr avr-libc simavr clang-format
 # ---------------------------------------------------------------------------
 
 SIM_SCENARIOS = smoke slow_two_turns
-MAIN_JOB = $(addprefix simulate-,$(SIM_SCENARIOS))
+MAIN_JOB = generate $(addprefix simulate-,$(SIM_SCENARIOS))
 
 .PHONY: all main-job
 all: setup main-job
@@ -43,6 +43,26 @@ main-job: $(MAIN_JOB)
 $(addprefix simulate-,$(SIM_SCENARIOS)): simulate-%: setup
 	@mkdir -p $(BUILD)
 	$(INCLINO) simulate $* --out $(BUILD)/$*.csv
+
+# ---------------------------------------------------------------------------
+# Code generation: models -> generated/ (committed; never edited by hand)
+# ---------------------------------------------------------------------------
+
+.PHONY: generate check-generated
+generate: setup
+	$(INCLINO) generate
+
+# Regenerate into a temporary folder and compare with the committed files.
+check-generated: setup
+	@tmp=$$(mktemp -d); \
+	$(INCLINO) generate --quiet --out "$$tmp" >/dev/null || { rm -rf "$$tmp"; exit 1; }; \
+	if diff -ru generated "$$tmp" >"$$tmp.diff"; then \
+	    echo "check-generated: generated/ is up to date"; rm -rf "$$tmp" "$$tmp.diff"; \
+	else \
+	    head -n 80 "$$tmp.diff"; rm -rf "$$tmp" "$$tmp.diff"; \
+	    echo "check-generated: generated/ differs from the models: run 'make generate' and commit" >&2; \
+	    exit 1; \
+	fi
 
 # ---------------------------------------------------------------------------
 # Setup
@@ -121,7 +141,7 @@ endif
 # ---------------------------------------------------------------------------
 
 .PHONY: test lint py-test
-test: setup lint py-test c-test
+test: setup lint check-generated py-test c-test
 
 lint: setup
 	$(VENV)/bin/ruff check .

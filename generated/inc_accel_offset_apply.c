@@ -69,5 +69,4 @@ void inc_accel_offset_apply_step(const inc_accel_offset_apply_params_t *params, 
 
     /* az_cal_cnt */
     out->az_cal_cnt = t14;
-
 }

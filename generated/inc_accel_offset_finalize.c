@@ -90,5 +90,4 @@ void inc_accel_offset_finalize_step(const inc_accel_offset_finalize_in_t *in, in
 
     /* az_offset_cnt */
     out->az_offset_cnt = t20;
-
 }

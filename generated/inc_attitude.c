@@ -100,5 +100,4 @@ void inc_attitude_step(const inc_attitude_in_t *in, inc_attitude_out_t *out)
 
     /* tilt_deg */
     out->tilt_deg = t25;
-
 }

@@ -46,5 +46,4 @@ void inc_bm_azimuth_step(const inc_bm_azimuth_in_t *in, inc_bm_azimuth_out_t *ou
 
     /* azimuth_deg */
     out->azimuth_deg = t9;
-
 }

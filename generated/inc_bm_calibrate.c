@@ -96,5 +96,4 @@ void inc_bm_calibrate_step(const inc_bm_calibrate_params_t *params, const inc_bm
 
     /* mz_cal_cnt */
     out->mz_cal_cnt = t23;
-
 }

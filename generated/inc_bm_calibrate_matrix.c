@@ -186,5 +186,4 @@ void inc_bm_calibrate_matrix_step(const inc_bm_calibrate_matrix_params_t *params
 
     /* mz_cal_cnt */
     out->mz_cal_cnt = t53;
-
 }

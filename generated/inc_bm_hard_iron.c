@@ -57,5 +57,4 @@ void inc_bm_hard_iron_step(const inc_bm_hard_iron_in_t *in, inc_bm_hard_iron_out
 
     /* offset_z_cnt */
     out->offset_z_cnt = t11;
-
 }

@@ -73,5 +73,4 @@ void inc_bm_soft_iron_step(const inc_bm_soft_iron_in_t *in, inc_bm_soft_iron_out
 
     /* scale_y */
     out->scale_y = t16;
-
 }

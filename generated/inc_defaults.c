@@ -64,4 +64,3 @@ const inc_bm_calibrate_matrix_params_t INC_BM_CALIBRATE_MATRIX_DEFAULT_PARAMS = 
     (int16_t)0, /* w_21 = 0 */
     (int16_t)8192, /* w_22 = 1 */
 };
-

@@ -69,5 +69,4 @@ void inc_gyro_offset_apply_step(const inc_gyro_offset_apply_params_t *params, co
 
     /* gz_cal_cnt */
     out->gz_cal_cnt = t14;
-
 }

@@ -84,5 +84,4 @@ void inc_gyro_offset_finalize_step(const inc_gyro_offset_finalize_in_t *in, inc_
 
     /* gz_offset_cnt */
     out->gz_offset_cnt = t18;
-
 }

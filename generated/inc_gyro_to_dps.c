@@ -30,5 +30,4 @@ void inc_gyro_to_dps_step(const inc_gyro_to_dps_in_t *in, inc_gyro_to_dps_out_t 
 
     /* gz_dps */
     out->gz_dps = t2;
-
 }

@@ -46,5 +46,4 @@ void inc_mmc_azimuth_step(const inc_mmc_azimuth_in_t *in, inc_mmc_azimuth_out_t 
 
     /* azimuth_deg */
     out->azimuth_deg = t9;
-
 }

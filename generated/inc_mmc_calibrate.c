@@ -87,5 +87,4 @@ void inc_mmc_calibrate_step(const inc_mmc_calibrate_params_t *params, const inc_
 
     /* mz_cal_cnt */
     out->mz_cal_cnt = t20;
-
 }

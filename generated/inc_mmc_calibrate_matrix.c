@@ -141,5 +141,4 @@ void inc_mmc_calibrate_matrix_step(const inc_mmc_calibrate_matrix_params_t *para
 
     /* mz_cal_cnt */
     out->mz_cal_cnt = t38;
-
 }

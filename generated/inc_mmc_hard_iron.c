@@ -57,5 +57,4 @@ void inc_mmc_hard_iron_step(const inc_mmc_hard_iron_in_t *in, inc_mmc_hard_iron_
 
     /* offset_z_cnt */
     out->offset_z_cnt = t11;
-
 }

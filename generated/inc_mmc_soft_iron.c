@@ -73,5 +73,4 @@ void inc_mmc_soft_iron_step(const inc_mmc_soft_iron_in_t *in, inc_mmc_soft_iron_
 
     /* scale_y */
     out->scale_y = t16;
-
 }

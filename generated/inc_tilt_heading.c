@@ -121,5 +121,4 @@ void inc_tilt_heading_step(const inc_tilt_heading_in_t *in, inc_tilt_heading_out
 
     /* azimuth_deg */
     out->azimuth_deg = t34;
-
 }

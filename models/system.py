@@ -66,6 +66,12 @@ class Instance:
         initial_state: state output -> value before the first step (default 0).
         defaults: parameter -> value used when no calibration is stored (connected
             parameters; a free parameter carries its own default).
+        phase: when the instance runs: "sample" (every sample), "still" (on the
+            samples of a calibration at rest, SYSTEM.md 4.2), "cal_turn" (on the
+            samples of a calibration turn, 4.3/4.4) or "batch" (once, after the
+            accumulators that feed it).
+        initial_from: state output -> "instance.output" whose first value starts the
+            state (the gyro azimuths and the filter start at the magnetometer's).
     """
 
     name: str
@@ -78,6 +84,8 @@ class Instance:
     operating: str = ""
     initial_state: dict[str, float] = field(default_factory=dict)
     defaults: dict[str, float] = field(default_factory=dict)
+    phase: str = "sample"
+    initial_from: dict[str, str] = field(default_factory=dict)
 
 
 def raw_sources(design: Design) -> dict[str, Source]:
@@ -116,6 +124,7 @@ def system(design: Design) -> list[Instance]:
             b["imu_offset_accumulate"],
             {f"{a}_cnt": f"raw.{part}_{a}" for a in "xyz"},
             state_ranges=rng,
+            phase="still",
         )
 
     out.append(accumulate("accel_offset_accumulate", "accel"))
@@ -123,7 +132,7 @@ def system(design: Design) -> list[Instance]:
     for part, blk in (("accel", "accel_offset_finalize"), ("gyro", "gyro_offset_finalize")):
         src = f"{part}_offset_accumulate"
         ins = {f"sum_{a}_cnt": f"{src}.sum_{a}_cnt" for a in "xyz"} | {"n": f"{src}.n"}
-        out.append(Instance(f"{part}_offset_finalize", b[blk], ins))
+        out.append(Instance(f"{part}_offset_finalize", b[blk], ins, phase="batch"))
     out.append(
         Instance(
             "accel_offset_apply",
@@ -162,9 +171,11 @@ def system(design: Design) -> list[Instance]:
             Instance(minmax, b["mag_minmax_accumulate"], _xyz("m", raw_c), initial_state=init)
         )
         mm = {f"{k}_{a}_cnt": f"{minmax}.{k}_{a}_cnt" for k in ("min", "max") for a in "xyz"}
-        out.append(Instance(f"{part}_hard_iron", b["mag_hard_iron_finalize"], mm))
+        out.append(Instance(f"{part}_hard_iron", b["mag_hard_iron_finalize"], mm, phase="batch"))
         mm_xy = {k: v for k, v in mm.items() if not k.endswith("z_cnt")}
-        out.append(Instance(f"{part}_soft_iron", b["mag_soft_iron_finalize_xy"], mm_xy))
+        out.append(
+            Instance(f"{part}_soft_iron", b["mag_soft_iron_finalize_xy"], mm_xy, phase="batch")
+        )
         params: dict[str, str | FreeParameter] = {
             f"offset_{a}_cnt": f"{part}_hard_iron.offset_{a}_cnt" for a in "xyz"
         }
@@ -222,13 +233,17 @@ def system(design: Design) -> list[Instance]:
             ),
         )
     )
-    out.append(Instance("gyro_rect", b["gyro_rect"], {"gz_dps": "gyro_to_dps.gz_dps"}))
-    out.append(Instance("gyro_trap", b["gyro_trap"], {"gz_dps": "gyro_to_dps.gz_dps"}))
+    start = {"azimuth_deg": "mmc_azimuth.azimuth_deg"}
+    out.append(Instance("gyro_rect", b["gyro_rect"], {"gz_dps": "gyro_to_dps.gz_dps"},
+                        initial_from=start))
+    out.append(Instance("gyro_trap", b["gyro_trap"], {"gz_dps": "gyro_to_dps.gz_dps"},
+                        initial_from=start | {"gz_hold_dps": "gyro_to_dps.gz_dps"}))
     out.append(
         Instance(
             "comp_filter",
             b["comp_filter"],
             {"gz_dps": "gyro_to_dps.gz_dps", "mag_azimuth_deg": "mmc_azimuth.azimuth_deg"},
+            initial_from=start,
         )
     )
     _check(out, design)
