@@ -91,9 +91,22 @@ def _boundary(ctx: _Ctx) -> dict[str, Signal]:
     return {**ctx.inputs, **ctx.params, **ctx.states}
 
 
-def _out_spec(ctx: _Ctx, name: str, bits: int, lo: float, hi: float, base: float) -> Signal:
+def _out_spec(
+    ctx: _Ctx,
+    name: str,
+    bits: int,
+    lo: float,
+    hi: float,
+    base: float,
+    sim: tuple[float, float] | None = None,
+) -> Signal:
     unit = ctx.inst.block.units[name]
     dr = design_range(ctx.design, f"{ctx.inst.name}.{name}")
+    derived = (lo, hi)
+    if sim is not None and dr is None and name not in ctx.angle_outputs:
+        # merge with the simulation range plus its safety margin (design ranges win)
+        margin = ctx.design.codegen.range_margin * max(sim[1] - sim[0], abs(sim[0]), abs(sim[1]))
+        lo, hi = min(lo, sim[0] - margin), max(hi, sim[1] + margin)
     if name in ctx.angle_outputs:
         return Signal(
             name,
@@ -117,7 +130,8 @@ def _out_spec(ctx: _Ctx, name: str, bits: int, lo: float, hi: float, base: float
         rhi,
         unit,
         design_range=dr,
-        derived_range=(lo, hi),
+        derived_range=derived,
+        sim_range=sim,
         saturated=bool(dr and (lo < dr[0] or hi > dr[1])),
     )
 
@@ -209,8 +223,18 @@ def _meets(ctx: _Ctx, bounds: dict[str, float]) -> list[str]:
     return bad
 
 
-def lower_instance(design: Design, inst: Instance, upstream: dict[str, Signal]) -> BlockIR:
-    """Choose formats for ``inst`` and lower it; ``upstream`` holds every earlier signal."""
+def lower_instance(
+    design: Design,
+    inst: Instance,
+    upstream: dict[str, Signal],
+    sim_ranges: dict[str, tuple[float, float]] | None = None,
+) -> BlockIR:
+    """Choose formats for ``inst`` and lower it; ``upstream`` holds every earlier signal.
+
+    ``sim_ranges`` ("instance.signal" -> (min, max)) are the ranges the float model
+    showed on the scenarios; they are merged into the output ranges and reported.
+    """
+    sim_ranges = sim_ranges or {}
     blk = inst.block
     graph = build(blk.function, blk.name)
     inputs: dict[str, Signal] = {}
@@ -333,7 +357,15 @@ def lower_instance(design: Design, inst: Instance, upstream: dict[str, Signal]) 
                 st = state_specs[name]
                 sp[name] = replace(st, derived_range=(v.lo, v.hi))
                 continue
-            sp[name] = _out_spec(ctx, name, out_bits.get(name, 32), v.lo, v.hi, base)
+            sp[name] = _out_spec(
+                ctx,
+                name,
+                out_bits.get(name, 32),
+                v.lo,
+                v.hi,
+                base,
+                sim_ranges.get(f"{inst.name}.{name}"),
+            )
         return sp
 
     out_bits = {name: 32 for name in blk.outputs}
@@ -403,7 +435,11 @@ def lower_instance(design: Design, inst: Instance, upstream: dict[str, Signal]) 
     specs, bounds = evaluate()
     final = _lower(ctx, knobs, specs, {})
     # state error bounds at their fixed point, reported on the outputs
-    outputs = [replace(specs[o], error=bounds[o]) for o in blk.outputs]
+    outputs = [
+        replace(specs[o], error=bounds[o], sim_range=sim_ranges.get(f"{inst.name}.{o}"))
+        for o in blk.outputs
+    ]
+    warnings = [w for s in outputs if (w := range_warning(inst.name, s))]
     states = [ctx.states[prev] for prev in blk.states.values()]
     return BlockIR(
         instance=inst.name,
@@ -420,6 +456,26 @@ def lower_instance(design: Design, inst: Instance, upstream: dict[str, Signal]) 
         kernels=final.kernels,
         notes=final.notes,
         operating=inst.operating,
+        warnings=warnings,
+    )
+
+
+def range_warning(instance: str, s: Signal) -> str | None:
+    """A warning when the simulated range reaches past 90 % of the derived one."""
+    if s.sim_range is None or s.derived_range is None or s.modular:
+        return None
+    (slo, shi), (dlo, dhi) = s.sim_range, s.derived_range
+    sides = []
+    if dhi > 0 and shi > 0.9 * dhi:
+        sides.append(f"max {shi:.6g} of {dhi:.6g}")
+    if dlo < 0 and slo < 0.9 * dlo:
+        sides.append(f"min {slo:.6g} of {dlo:.6g}")
+    if not sides:
+        return None
+    return (
+        f"{instance}.{s.name}: simulated range reaches past 90 % of the derived range ("
+        + ", ".join(sides)
+        + ")"
     )
 
 

@@ -7,15 +7,19 @@ paths or machine facts in them, so regenerating gives byte-identical files.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 from inclino.models.catalog import block_sources
 from inclino.models.design import Design
+from inclino.models.plant.scenario import list_scenarios, load_scenario, run_plant
 from inclino.models.system import FreeParameter, Instance, check_design_ranges, raw_sources, system
+from inclino.models.system_run import run_system
 
 import inclino
 
@@ -49,16 +53,35 @@ def inputs_hash(design: Design) -> str:
     return h.hexdigest()
 
 
+@functools.lru_cache(maxsize=8)
+def simulation_ranges(design: Design) -> dict[str, tuple[float, float]]:
+    """Min and max of every signal of the float model over every bundled scenario."""
+    ranges: dict[str, tuple[float, float]] = {}
+    for name in list_scenarios():
+        run = run_system(design, run_plant(load_scenario(name), design))
+        for key, v in run.signals.items():
+            if v.size == 0 or key.startswith("raw."):
+                continue
+            lo, hi = float(np.min(v)), float(np.max(v))
+            if key in ranges:
+                lo, hi = min(lo, ranges[key][0]), max(hi, ranges[key][1])
+            ranges[key] = (lo, hi)
+    return ranges
+
+
 def lower_system(design: Design, progress: Callable[[str], None] | None = None) -> list[BlockIR]:
     """Formats and IR for every instance, in data-flow order."""
     check_design_ranges(design)
+    if progress:
+        progress("simulation ranges: every scenario through the float model")
+    sim = simulation_ranges(design)
     upstream: dict[str, Signal] = {n: source_signal(n, s) for n, s in raw_sources(design).items()}
     irs = []
     insts = system(design)
     for k, inst in enumerate(insts, start=1):
         if progress:
             progress(f"[{k}/{len(insts)}] {inst.name}")
-        ir = lower_instance(design, inst, upstream)
+        ir = lower_instance(design, inst, upstream, sim)
         upstream.update(signals_of(ir))
         irs.append(ir)
     return irs
@@ -78,6 +101,8 @@ def _signal_json(s: Signal) -> dict[str, object]:
         d["design_range"] = list(s.design_range)
     if s.derived_range is not None:
         d["derived_range"] = list(s.derived_range)
+    if s.sim_range is not None:
+        d["simulation_range"] = list(s.sim_range)
     if s.saturated:
         d["saturated"] = True
     if s.default is not None:
@@ -142,6 +167,8 @@ def manifest(design: Design, irs: list[BlockIR], insts: list[Instance]) -> dict[
             "scale": design.codegen.scale_error,
         },
         "error_horizon_s": design.operating.error_horizon_s,
+        "range_margin": design.codegen.range_margin,
+        "warnings": [w for ir in irs for w in ir.warnings],
         "kernels": {
             "atan2_bam16_error_deg": kernels.ATAN2_BAM16_ERROR_BOUND_DEG,
             "atan2_bam32_error_deg": kernels.ATAN2_BAM32_ERROR_BOUND_DEG,

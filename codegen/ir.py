@@ -85,6 +85,7 @@ class Signal:
     saturated: bool = False  # saturated to its design range
     design_range: tuple[float, float] | None = None
     derived_range: tuple[float, float] | None = None
+    sim_range: tuple[float, float] | None = None  # seen on the scenarios (float model)
     default: float | None = None  # free parameters: value in the defaults header
 
     @property
@@ -110,6 +111,7 @@ class BlockIR:
     kernels: set[str] = field(default_factory=set)
     notes: list[str] = field(default_factory=list)
     operating: str = ""
+    warnings: list[str] = field(default_factory=list)
 
     def signal(self, name: str) -> Signal:
         for s in (*self.inputs, *self.params, *self.states, *self.outputs):

@@ -188,6 +188,8 @@ def cmd_generate(args: argparse.Namespace) -> int:
     write(exp, out)
     dt = time.perf_counter() - t0
     print(f"generated {len(exp.irs)} blocks, {len(exp.files)} files into {out} in {dt:.2f} s")
+    for w in (w for ir in exp.irs for w in ir.warnings):
+        print(f"warning: {w}", file=sys.stderr)
     for ir in exp.irs:
         outs = ", ".join(
             f"{s.name} {s.fmt.describe().split(' ')[0]} <= {s.error:.3g} {s.unit}"

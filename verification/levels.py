@@ -71,10 +71,17 @@ class ChainRun:
 
 
 def _raw(plant: PlantRun) -> dict[str, NDArray[np.int64]]:
-    arrays = {"accel": plant.accel_raw, "gyro": plant.gyro_raw, "mmc": plant.mmc_raw,
-              "bm": plant.bm_raw}
-    return {f"raw.{p}_{a}": arrays[p][:, i].astype(np.int64)
-            for p in RAW_CHANNELS for i, a in enumerate("xyz")}
+    arrays = {
+        "accel": plant.accel_raw,
+        "gyro": plant.gyro_raw,
+        "mmc": plant.mmc_raw,
+        "bm": plant.bm_raw,
+    }
+    return {
+        f"raw.{p}_{a}": arrays[p][:, i].astype(np.int64)
+        for p in RAW_CHANNELS
+        for i, a in enumerate("xyz")
+    }
 
 
 def _samples(design: Design, plant: PlantRun, phase: str) -> NDArray[np.int64]:
@@ -152,7 +159,11 @@ def run_chain(
                 outs[key].append(v)
         out_arr = {k: np.asarray(v, dtype=np.int64) for k, v in outs.items()}
         chain.runs[ir.instance] = InstanceRun(
-            ir, inputs, params, state, out_arr,
+            ir,
+            inputs,
+            params,
+            state,
+            out_arr,
             np.arange(n) if src_idx is None else src_idx,
         )
         for k, v in out_arr.items():
@@ -178,7 +189,9 @@ class BoundCheck:
         return self.max_error <= self.bound * (1 + 1e-9) + 1e-12
 
 
-def float_model_errors(chain: ChainRun, instances: list[Instance] | None = None) -> list[BoundCheck]:
+def float_model_errors(
+    chain: ChainRun, instances: list[Instance] | None = None
+) -> list[BoundCheck]:
     """L0 on each instance's L1 inputs vs L1's outputs: the per-block quantisation error."""
     insts = {i.name: i for i in (instances or system(chain.design))}
     checks = []
@@ -196,8 +209,16 @@ def float_model_errors(chain: ChainRun, instances: list[Instance] | None = None)
             ref = l0[s.name]
             diff = np.abs(wrap180(fixed - ref)) if s.modular else np.abs(fixed - ref)
             worst = int(np.argmax(diff)) if diff.size else -1
-            checks.append(BoundCheck(name, s.name, int(diff.size),
-                                     float(diff.max()) if diff.size else 0.0, s.error, worst))
+            checks.append(
+                BoundCheck(
+                    name,
+                    s.name,
+                    int(diff.size),
+                    float(diff.max()) if diff.size else 0.0,
+                    s.error,
+                    worst,
+                )
+            )
     return checks
 
 
