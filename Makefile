@@ -3,7 +3,9 @@
 #
 #   make            setup, then the main job (MAIN_JOB below)
 #   make setup      venv + package, Debian tools (as root), Unity
-#   make test       ruff, pytest, C unit tests
+#   make generate   models -> generated/ (fixed-point C, manifest.json)
+#   make check-generated   regenerate into a temp folder, fail with the diff
+#   make test       ruff, check-generated, pytest, C unit tests
 #   make c-test     C unit tests (gcc, gcc + ASan/UBSan) and the avr-gcc
 #                   16-bit-int compile check
 #   make clean      remove build/        make distclean   also .venv/
@@ -154,7 +156,7 @@ py-test: setup
 # not header-only) + Unity, each built twice and run:
 #   build/test/host/  gcc, strict warnings as errors
 #   build/test/san/   the same plus AddressSanitizer/UBSan, aborting on any report
-# and firmware/common compiled (not run) with avr-gcc, where int is 16 bits
+# and generated/ compiled (not run) with avr-gcc, where int is 16 bits
 # as on the PIC24, to catch 16-bit-int mistakes.
 # ---------------------------------------------------------------------------
 

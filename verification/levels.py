@@ -33,6 +33,31 @@ StepFn = Callable[
     [Mapping[str, int], Mapping[str, int], Mapping[str, int]],
     tuple[dict[str, int], dict[str, int]],
 ]
+#: a level's whole-series run: (inputs {name: int64 array}, params, initial state)
+#: -> outputs {name: int64 array}, the state threaded through the samples
+SeriesFn = Callable[
+    [Mapping[str, NDArray[np.int64]], Mapping[str, int], Mapping[str, int]],
+    dict[str, NDArray[np.int64]],
+]
+
+
+def series_from_step(step: StepFn, outputs: list[str]) -> SeriesFn:
+    """A whole-series run made of one step per sample."""
+
+    def run(inputs: Mapping[str, NDArray[np.int64]], params: Mapping[str, int],
+            state: Mapping[str, int]) -> dict[str, NDArray[np.int64]]:
+        names = list(inputs)
+        cols = [np.asarray(inputs[k]).tolist() for k in names]
+        n = len(cols[0]) if cols else 0
+        outs: dict[str, list[int]] = {o: [] for o in outputs}
+        st = dict(state)
+        for k in range(n):
+            o, st = step({nm: col[k] for nm, col in zip(names, cols, strict=True)}, params, st)
+            for key, v in o.items():
+                outs[key].append(v)
+        return {k: np.asarray(v, dtype=np.int64) for k, v in outs.items()}
+
+    return run
 
 RAW_CHANNELS = ("accel", "gyro", "mmc", "bm")
 PHASE_LABELS = {"still": "still", "cal_turn": "cal_turn"}
@@ -98,10 +123,11 @@ def run_chain(
     design: Design,
     irs: list[BlockIR],
     plant: PlantRun,
-    step_for: Callable[[BlockIR], StepFn],
+    step_for: Callable[[BlockIR], StepFn] | None = None,
     instances: list[Instance] | None = None,
+    series_for: Callable[[BlockIR], SeriesFn] | None = None,
 ) -> ChainRun:
-    """Run every instance in data-flow order with the level's step functions."""
+    """Run every instance in data-flow order with the level's step (or series) functions."""
     insts = {i.name: i for i in (instances or system(design))}
     signals: dict[str, NDArray[np.int64]] = _raw(plant)
     chain = ChainRun(design, plant)
@@ -147,17 +173,14 @@ def run_chain(
                 state[out] = to_raw(sig, float(to_real(up_sig, int(signals[src][0]))))
             else:
                 state[out] = to_raw(sig, inst.initial_state.get(out, 0.0))
-        step = step_for(ir)
+        if series_for is not None:
+            run = series_for(ir)
+        elif step_for is not None:
+            run = series_from_step(step_for(ir), [o.name for o in ir.outputs])
+        else:
+            raise ValueError("run_chain: give step_for or series_for")
+        out_arr = run(inputs, params, state)
         n = next(iter(inputs.values())).size
-        outs: dict[str, list[int]] = {s.name: [] for s in ir.outputs}
-        st = dict(state)
-        names = list(inputs)
-        cols = [inputs[k].tolist() for k in names]
-        for k in range(n):
-            o, st = step({nm: col[k] for nm, col in zip(names, cols, strict=True)}, params, st)
-            for key, v in o.items():
-                outs[key].append(v)
-        out_arr = {k: np.asarray(v, dtype=np.int64) for k, v in outs.items()}
         chain.runs[ir.instance] = InstanceRun(
             ir,
             inputs,
