@@ -5,7 +5,8 @@
 #   make setup      venv + package, Debian tools (as root), Unity
 #   make generate   models -> generated/ (fixed-point C, manifest.json)
 #   make check-generated   regenerate into a temp folder, fail with the diff
-#   make test       ruff, check-generated, pytest, C unit tests
+#   make verify     every scenario through L0, L1, L2, L3: table + build/verify.json
+#   make test       ruff, check-generated, pytest, C unit tests, verify --short
 #   make c-test     C unit tests (gcc, gcc + ASan/UBSan) and the avr-gcc
 #                   16-bit-int compile check
 #   make clean      remove build/        make distclean   also .venv/
@@ -23,8 +24,9 @@ AVR_CC ?= avr-gcc
 AVR_MCU ?= atmega1284p
 
 # Debian packages the firmware levels need (avr-gcc: 16-bit-int proxy build,
-# simavr: runs it, clang-format: C formatting).
-DEBS = gcc-avr avr-libc simavr clang-format
+# simavr + libsimavr-dev: run it and drive it from a host program, clang-format:
+# C formatting).
+DEBS = gcc-avr avr-libc simavr libsimavr-dev clang-format
 
 .DEFAULT_GOAL := all
 .DELETE_ON_ERROR:
@@ -35,7 +37,7 @@ DEBS = gcc-avr avr-libc simavr clang-format
 # ---------------------------------------------------------------------------
 
 SIM_SCENARIOS = smoke slow_two_turns
-MAIN_JOB = generate $(addprefix simulate-,$(SIM_SCENARIOS))
+MAIN_JOB = generate $(addprefix simulate-,$(SIM_SCENARIOS)) verify
 
 .PHONY: all main-job
 all: setup main-job
@@ -50,9 +52,18 @@ $(addprefix simulate-,$(SIM_SCENARIOS)): simulate-%: setup
 # Code generation: models -> generated/ (committed; never edited by hand)
 # ---------------------------------------------------------------------------
 
-.PHONY: generate check-generated
+.PHONY: generate check-generated verify verify-short
 generate: setup
 	$(INCLINO) generate
+
+# Back-to-back verification: every scenario at L0, L1, L2 and L3 (simavr).
+verify: setup
+	@mkdir -p $(BUILD)
+	$(INCLINO) verify --json $(BUILD)/verify.json
+
+# The short scenarios only: part of `make test`.
+verify-short: setup
+	$(INCLINO) verify --short
 
 # Regenerate into a temporary folder and compare with the committed files.
 check-generated: setup
@@ -143,7 +154,7 @@ endif
 # ---------------------------------------------------------------------------
 
 .PHONY: test lint py-test
-test: setup lint check-generated py-test c-test
+test: setup lint check-generated py-test c-test verify-short
 
 lint: setup
 	$(VENV)/bin/ruff check .

@@ -199,6 +199,31 @@ def cmd_generate(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_verify(args: argparse.Namespace) -> int:
+    import tempfile
+    from pathlib import Path
+
+    from .models.plant.scenario import list_scenarios, load_scenario
+    from .verification.harness import format_table, short_scenarios, verify, write_json
+
+    d = _load_design(args.design)
+    say = _progress(args.quiet)
+    if args.scenario:
+        names = [load_scenario(s).name for s in args.scenario]
+    elif args.short:
+        names = short_scenarios(d)
+    else:
+        names = list_scenarios()
+    l3 = {"auto": None, "yes": True, "no": False}[args.l3]
+    with tempfile.TemporaryDirectory(prefix="inclino-verify-") as tmp:
+        rows = verify(d, names, Path(args.build_dir or tmp), l3=l3, progress=say)
+    print(format_table(rows))
+    if args.json:
+        write_json(rows, Path(args.json))
+        say(f"wrote {args.json}")
+    return 0 if all(r.ok for r in rows) else 1
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="inclino",
@@ -230,6 +255,16 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument(
         "--check", action="store_true", help="do not write: fail with a diff if the folder differs"
     )
+    sp.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    sp = add("verify", cmd_verify, "back-to-back run of every scenario at L0, L1, L2 and L3")
+    sp.add_argument("--scenario", action="append", metavar="NAME",
+                    help="a scenario (repeatable; default: all)")
+    sp.add_argument("--short", action="store_true",
+                    help="only the short scenarios (what `make test` runs)")
+    sp.add_argument("--json", metavar="FILE", help="also write the rows as JSON")
+    sp.add_argument("--l3", choices=("auto", "yes", "no"), default="auto",
+                    help="run L3 in simavr: when installed (auto), required, or not")
+    sp.add_argument("--build-dir", metavar="DIR", help="keep the builds here")
     sp.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     sp = add("filter", cmd_filter, "complementary-filter analysis for a crossover")
     sp.add_argument("--crossover-hz", type=float, default=None, help="default: design.toml")

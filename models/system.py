@@ -168,7 +168,8 @@ def system(design: Design) -> list[Instance]:
         init = {f"min_{a}_cnt": float(src.hi) for a in "xyz"}
         init |= {f"max_{a}_cnt": float(src.lo) for a in "xyz"}
         out.append(
-            Instance(minmax, b["mag_minmax_accumulate"], _xyz("m", raw_c), initial_state=init)
+            Instance(minmax, b["mag_minmax_accumulate"], _xyz("m", raw_c), initial_state=init,
+                     phase="cal_turn")
         )
         mm = {f"{k}_{a}_cnt": f"{minmax}.{k}_{a}_cnt" for k in ("min", "max") for a in "xyz"}
         out.append(Instance(f"{part}_hard_iron", b["mag_hard_iron_finalize"], mm, phase="batch"))

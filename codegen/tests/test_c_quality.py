@@ -336,6 +336,13 @@ static int64_t draw(int64_t lo, int64_t hi, const int64_t *ext, uint32_t n_ext)
     u = ((uint64_t)next_u32() << 32) | (uint64_t)next_u32();
     return lo + (int64_t)(u % ((uint64_t)(hi - lo) + 1u));
 }
+
+/* a checksum of the outputs (so that every output is read) */
+static uint32_t mix(uint32_t h, int64_t v)
+{
+    const uint32_t u = (uint32_t)v; /* modulo 2^32: defined */
+    return ((h << 1) | (h >> 31)) ^ u;
+}
 """
 
 
@@ -378,7 +385,7 @@ def _driver_block(ir: BlockIR, steps: int) -> str:
     )
     lines.append(f"        inc_{inst}_step({', '.join(args)});")
     for s in ir.outputs:
-        lines.append(f"        check = (check << 1 | check >> 31) ^ (uint32_t)out.{s.name};")
+        lines.append(f"        check = mix(check, out.{s.name});")
     # keep the state in contract: leaving its range (an accumulator past its
     # batch length) starts a new run from the initial state
     leave = []
