@@ -181,7 +181,8 @@ SAN_FLAGS = -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-fra
 UNITY_CFLAGS = -std=c99 -O1 -g
 AVR_CFLAGS = -mmcu=$(AVR_MCU) -std=c99 -Os $(C_WARN)
 
-C_TESTS = $(sort $(patsubst firmware/test/%.c,%,$(wildcard firmware/test/test_*.c)))
+C_TESTS = $(sort $(patsubst firmware/test/%.c,%,$(wildcard firmware/test/test_*.c)) \
+                 test_generated_vectors)
 C_HEADERS = $(wildcard $(addsuffix /*.h,$(C_MODULE_DIRS)))
 C_SOURCES = $(wildcard $(addsuffix /*.c,$(C_MODULE_DIRS)))
 
@@ -211,8 +212,16 @@ $(BUILD)/test/san/obj/%.o: %.c $(UNITY_DEPS) | unity
 	@mkdir -p $(@D)
 	$(HOST_CC) $(HOST_CFLAGS) $(SAN_FLAGS) $(C_INCLUDES) -isystem $(UNITY) -MMD -MP -c $< -o $@
 
-# test_<m>: its own object, <m>.o when <m>.c exists, Unity.
-test_objs = $(patsubst %.c,$(BUILD)/test/$(2)/obj/%.o,firmware/test/$(1).c $(call module_src,$(1)))
+# test_<m>: its own object, <m>.o when <m>.c exists, Unity; a test_generated_*
+# test links every generated block. test_generated_vectors.c is written at build
+# time by `inclino vectors` from the Python twin (not committed).
+VECTORS_SRC = $(BUILD)/vectors/test_generated_vectors.c
+test_src = $(if $(filter test_generated_vectors,$(1)),$(VECTORS_SRC),firmware/test/$(1).c)
+test_deps = $(if $(filter test_generated_%,$(1)),$(C_SOURCES),$(call module_src,$(1)))
+test_objs = $(patsubst %.c,$(BUILD)/test/$(2)/obj/%.o,$(call test_src,$(1)) $(call test_deps,$(1)))
+
+$(VECTORS_SRC): $(C_SOURCES) $(C_HEADERS) | setup
+	$(INCLINO) vectors --out $(BUILD)/vectors
 
 define c_test_rules
 $(BUILD)/test/host/$(1): $(call test_objs,$(1),host) $(BUILD)/test/host/unity.o

@@ -163,9 +163,10 @@ def main(argv: list[str] | None = None) -> int:
     med, times, exp = time_generation(max(1, args.repeat))
     verdict = "within" if med < GENERATION_TARGET_S else "OVER"
     print(f"generation (export of {len(exp.irs)} blocks, {len(exp.files)} files):")
+    runs = ", ".join(f"{t:.3f}" for t in times)
     print(
-        f"  median {med:.3f} s of {len(times)} runs "
-        f"({', '.join(f'{t:.3f}' for t in times)}); {verdict} the {GENERATION_TARGET_S:.0f} s target"
+        f"  median {med:.3f} s of {len(times)} runs ({runs}); "
+        f"{verdict} the {GENERATION_TARGET_S:.0f} s target"
     )
 
     have_avr = shutil.which(AVR_CC) is not None and shutil.which(AVR_SIZE) is not None
@@ -182,68 +183,75 @@ def main(argv: list[str] | None = None) -> int:
         else:
             gen = args.gen_dir.resolve()
         names = [f"inc_{ir.instance}.c" for ir in exp.irs] + ["inc_kernels.c", "inc_defaults.c"]
-        avr = host = {}
+        avr: dict[str, Sizes] = {}
+        host: dict[str, Sizes] = {}
         if have_avr:
             avr_cc = [AVR_CC, f"-mmcu={AVR_MCU}", "-fstack-usage"]
-            avr = {n: section_sizes(AVR_SIZE, o) for n, o in compile_objects(
-                avr_cc, gen, names, tmp / "avr").items()}  # fmt: skip
+            avr = {
+                n: section_sizes(AVR_SIZE, o)
+                for n, o in compile_objects(avr_cc, gen, names, tmp / "avr").items()
+            }
         if have_host:
-            host = {n: section_sizes(HOST_SIZE, o) for n, o in compile_objects(
-                [HOST_CC], gen, names, tmp / "host").items()}  # fmt: skip
+            host = {
+                n: section_sizes(HOST_SIZE, o)
+                for n, o in compile_objects([HOST_CC], gen, names, tmp / "host").items()
+            }
 
         print()
         print(
-            f"object sizes in bytes: avr-gcc -mmcu={AVR_MCU} -Os (.text .data .bss, stack of "
-            f"the step function; '+' = dynamic)\nand host {HOST_CC} -Os .text; "
-            f"ops = IR ops, mul64 = 64-bit multiplies per step"
+            f"object sizes in bytes: avr-gcc -mmcu={AVR_MCU} -Os and host {HOST_CC} -Os.\n"
+            "ops = IR ops, mul64 = 64-bit multiplies per step, stack = avr-gcc static stack\n"
+            "of the step function ('+': dynamic). The AVR keeps const data (.rodata) in RAM."
         )
+        w = 30
         head = (
-            f"{'object':28s} {'runs':10s} {'ops':>4s} {'mul64':>5s} | {'avr .text':>9s} "
-            f"{'.data':>6s} {'.bss':>5s} {'stack':>6s} | {'host .text':>10s}"
+            f"{'object':{w}s} {'runs':10s} {'ops':>4s} {'mul64':>5s} | {'.text':>6s} "
+            f"{'.rodata':>7s} {'.data':>5s} {'.bss':>4s} {'stack':>5s} | {'.text':>6s} "
+            f"{'.rodata':>7s}"
         )
+        print(f"{'':{w + 23}s}| {'avr-gcc':^32s} | {'host gcc':^14s}")
         print(head)
         print("-" * len(head))
-        total_avr, total_host = Sizes(), 0
-        block_avr, block_host = Sizes(), 0
         rows: list[tuple[str, str, str, str]] = [
-            (f"inc_{ir.instance}.c", ir.runs, str(len(ir.ops)),
-             str(mul64_count(exp.files[f"inc_{ir.instance}.c"], ir.instance)))
+            (
+                f"inc_{ir.instance}.c",
+                ir.runs,
+                str(len(ir.ops)),
+                str(mul64_count(exp.files[f"inc_{ir.instance}.c"], ir.instance)),
+            )
             for ir in exp.irs
-        ] + [("inc_kernels.c", "runtime", "", ""), ("inc_defaults.c", "data", "", "")]  # fmt: skip
+        ] + [("inc_kernels.c", "runtime", "", ""), ("inc_defaults.c", "data", "", "")]
+        blocks_a, blocks_h, total_a, total_h = Sizes(), Sizes(), Sizes(), Sizes()
+
+        def line(
+            label: str, runs: str, ops: str, mul64: str, a: Sizes, stack: str, h: Sizes
+        ) -> str:
+            return (
+                f"{label:{w}s} {runs:10s} {ops:>4s} {mul64:>5s} | {a.text:6d} {a.rodata:7d} "
+                f"{a.data:5d} {a.bss:4d} {stack:>5s} | {h.text:6d} {h.rodata:7d}"
+            )
+
+        def add(into: Sizes, s: Sizes) -> None:
+            into.text += s.text
+            into.rodata += s.rodata
+            into.data += s.data
+            into.bss += s.bss
+
         for name, runs, ops, mul64 in rows:
             a = avr.get(name, Sizes())
             h = host.get(name, Sizes())
             stem = Path(name).stem
-            inst = stem[len("inc_") :]
-            stack = (
-                stack_usage(tmp / "avr" / f"{stem}.su", f"{stem}_step")
-                if runs in ("per_sample", "per_batch") and have_avr
-                else ""
-            )
-            a_rodata = f"+{a.rodata}r" if a.rodata else ""
-            print(
-                f"{stem + '.o':28s} {runs:10s} {ops:>4s} {mul64:>5s} | {a.text:9d} "
-                f"{a.data:6d} {a.bss:5d} {stack:>6s} | {h.text:10d}"
-                + (f"   (host .rodata {h.rodata})" if h.rodata else "")
-                + a_rodata
-            )
-            for t in (total_avr,) + ((block_avr,) if inst and runs.startswith("per_") else ()):
-                t.text += a.text
-                t.data += a.data
-                t.bss += a.bss
-            total_host += h.text
-            if runs.startswith("per_"):
-                block_host += h.text
+            is_block = runs in ("per_sample", "per_batch")
+            stack = stack_usage(tmp / "avr" / f"{stem}.su", f"{stem}_step") if is_block else ""
+            print(line(stem + ".o", runs, ops, mul64, a, stack if have_avr else "", h))
+            add(total_a, a)
+            add(total_h, h)
+            if is_block:
+                add(blocks_a, a)
+                add(blocks_h, h)
         print("-" * len(head))
-        print(
-            f"{'blocks (24 objects)':28s} {'':10s} {'':>4s} {'':>5s} | {block_avr.text:9d} "
-            f"{block_avr.data:6d} {block_avr.bss:5d} {'':>6s} | {block_host:10d}"
-        )
-        print(
-            f"{'total (+ runtime, defaults)':28s} {'':10s} {'':>4s} {'':>5s} | "
-            f"{total_avr.text:9d} {total_avr.data:6d} {total_avr.bss:5d} {'':>6s} | "
-            f"{total_host:10d}"
-        )
+        print(line(f"blocks ({len(exp.irs)} objects)", "", "", "", blocks_a, "", blocks_h))
+        print(line("total (+ kernels, defaults)", "", "", "", total_a, "", total_h))
         if have_avr:
             full, empty = linked_avr_size(gen, exp.irs, tmp)
             print()

@@ -174,10 +174,15 @@ def _signal_row(s: Signal) -> dict[str, str]:
 
 
 def _field(s: Signal) -> dict[str, str]:
-    fmt = "binary angle" if s.modular else s.fmt.describe().split(" ", 1)[1]
-    doc = f"{fmt}, 1 LSB = {_g(s.fmt.scale)} {s.unit}"
+    unit = "" if s.unit == "1" else f" {s.unit}"
+    if s.modular:
+        doc = f"binary angle, 1 LSB = {_g(s.fmt.scale)}{unit}"
+    elif s.fmt.base == 1.0:
+        doc = f"{s.fmt.describe().split(' ', 1)[1]}, 1 LSB = {_g(s.fmt.scale)}{unit}"
+    else:
+        doc = f"1 LSB = {_g(s.fmt.scale)}{unit}"
     if s.role == "output" and s.error:
-        doc += f", error <= {_g(s.error)} {s.unit}"
+        doc += f", error <= {_g(s.error)}{unit}"
     return {"ctype": s.ctype, "name": s.name, "doc": doc}
 
 

@@ -104,9 +104,14 @@ def _out_spec(
     dr = design_range(ctx.design, f"{ctx.inst.name}.{name}")
     derived = (lo, hi)
     if sim is not None and dr is None and name not in ctx.angle_outputs:
-        # merge with the simulation range plus its safety margin (design ranges win)
-        margin = ctx.design.codegen.range_margin * max(sim[1] - sim[0], abs(sim[0]), abs(sim[1]))
-        lo, hi = min(lo, sim[0] - margin), max(hi, sim[1] + margin)
+        # Merge with the simulation range (design ranges win). The derived range is a
+        # proven bound: a simulation inside it adds nothing; one that leaves it means
+        # the analysis missed something, and the simulated range plus the stated
+        # safety margin is taken as well.
+        if sim[0] < lo or sim[1] > hi:
+            width = max(sim[1] - sim[0], abs(sim[0]), abs(sim[1]))
+            margin = ctx.design.codegen.range_margin * width
+            lo, hi = min(lo, sim[0] - margin), max(hi, sim[1] + margin)
     if name in ctx.angle_outputs:
         return Signal(
             name,

@@ -34,7 +34,7 @@ typedef struct {
     int32_t sum_x_cnt; /* sQ31.0, 1 LSB = 1 count */
     int32_t sum_y_cnt; /* sQ31.0, 1 LSB = 1 count */
     int32_t sum_z_cnt; /* sQ31.0, 1 LSB = 1 count */
-    uint16_t n; /* uQ16.0, 1 LSB = 1 1 */
+    uint16_t n; /* uQ16.0, 1 LSB = 1 */
 } inc_accel_offset_accumulate_state_t;
 
 /* outputs */
@@ -42,7 +42,7 @@ typedef struct {
     int32_t sum_x_cnt; /* sQ31.0, 1 LSB = 1 count */
     int32_t sum_y_cnt; /* sQ31.0, 1 LSB = 1 count */
     int32_t sum_z_cnt; /* sQ31.0, 1 LSB = 1 count */
-    uint16_t n; /* uQ16.0, 1 LSB = 1 1 */
+    uint16_t n; /* uQ16.0, 1 LSB = 1 */
 } inc_accel_offset_accumulate_out_t;
 
 /* Sets the state to its initial value: sum_x_cnt = 0 count, sum_y_cnt = 0 count, sum_z_cnt = 0 count, n = 0 1. */

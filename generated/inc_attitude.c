@@ -98,10 +98,6 @@ void inc_attitude_step(const inc_attitude_in_t *in, inc_attitude_out_t *out)
     /* pitch_deg */
     out->pitch_deg = t18;
 
-    /* output tilt_deg to int16_t x 0.00549316406 */
-    const int32_t t26_w = (int32_t)t25;
-    const int16_t t26 = (int16_t)(t26_w < INT32_C(-32768) ? INT32_C(-32768) : (t26_w > INT32_C(32767) ? INT32_C(32767) : t26_w));
-
     /* tilt_deg */
-    out->tilt_deg = t26;
+    out->tilt_deg = t25;
 }

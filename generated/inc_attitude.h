@@ -14,8 +14,8 @@
  *   in ay_cnt: int16_t, LSB 1 count, range [-32768, 32767]
  *   in az_cnt: int16_t, LSB 1 count, range [-32768, 32767]
  *   out roll_deg: int16_t, LSB 0.00549316406 deg, range [-90, 90], error <= 0.00974819859 deg
- *   out pitch_deg: int16_t, LSB 0.00549316406 deg, range [-107.87917, 107.83395], error <= 0.00974819859 deg
- *   out tilt_deg: int16_t, LSB 0.00549316406 deg, range [-17.9911901, 197.910441], error <= 0.00974819859 deg
+ *   out pitch_deg: int16_t, LSB 0.00549316406 deg, range [-90, 90], error <= 0.00974819859 deg
+ *   out tilt_deg: uint16_t, LSB 0.00549316406 deg, range [0, 180], error <= 0.00974819859 deg
  */
 #ifndef INC_ATTITUDE_H
 #define INC_ATTITUDE_H
@@ -31,9 +31,9 @@ typedef struct {
 
 /* outputs */
 typedef struct {
-    int16_t roll_deg; /* x 0.00549316406, 1 LSB = 0.00549316406 deg, error <= 0.00974819859 deg */
-    int16_t pitch_deg; /* x 0.00549316406, 1 LSB = 0.00549316406 deg, error <= 0.00974819859 deg */
-    int16_t tilt_deg; /* x 0.00549316406, 1 LSB = 0.00549316406 deg, error <= 0.00974819859 deg */
+    int16_t roll_deg; /* 1 LSB = 0.00549316406 deg, error <= 0.00974819859 deg */
+    int16_t pitch_deg; /* 1 LSB = 0.00549316406 deg, error <= 0.00974819859 deg */
+    uint16_t tilt_deg; /* 1 LSB = 0.00549316406 deg, error <= 0.00974819859 deg */
 } inc_attitude_out_t;
 
 /*

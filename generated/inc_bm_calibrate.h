@@ -39,9 +39,9 @@ typedef struct {
     int16_t offset_x_cnt; /* sQ13.2, 1 LSB = 0.25 count */
     int16_t offset_y_cnt; /* sQ13.2, 1 LSB = 0.25 count */
     int16_t offset_z_cnt; /* sQ13.2, 1 LSB = 0.25 count */
-    uint16_t scale_x; /* uQ3.13, 1 LSB = 0.000122070312 1 */
-    uint16_t scale_y; /* uQ3.13, 1 LSB = 0.000122070312 1 */
-    uint16_t scale_z; /* uQ3.13, 1 LSB = 0.000122070312 1 */
+    uint16_t scale_x; /* uQ3.13, 1 LSB = 0.000122070312 */
+    uint16_t scale_y; /* uQ3.13, 1 LSB = 0.000122070312 */
+    uint16_t scale_z; /* uQ3.13, 1 LSB = 0.000122070312 */
 } inc_bm_calibrate_params_t;
 
 /* outputs */

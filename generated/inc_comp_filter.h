@@ -20,7 +20,7 @@
 
 /* inputs */
 typedef struct {
-    int16_t gz_dps; /* x 0.0152671756, 1 LSB = 0.0152671756 deg/s */
+    int16_t gz_dps; /* 1 LSB = 0.0152671756 deg/s */
     uint16_t mag_azimuth_deg; /* binary angle, 1 LSB = 0.00549316406 deg */
 } inc_comp_filter_in_t;
 

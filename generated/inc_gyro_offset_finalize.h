@@ -27,7 +27,7 @@ typedef struct {
     int32_t sum_x_cnt; /* sQ31.0, 1 LSB = 1 count */
     int32_t sum_y_cnt; /* sQ31.0, 1 LSB = 1 count */
     int32_t sum_z_cnt; /* sQ31.0, 1 LSB = 1 count */
-    uint16_t n; /* uQ16.0, 1 LSB = 1 1 */
+    uint16_t n; /* uQ16.0, 1 LSB = 1 */
 } inc_gyro_offset_finalize_in_t;
 
 /* outputs */

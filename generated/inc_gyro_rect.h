@@ -19,7 +19,7 @@
 
 /* inputs */
 typedef struct {
-    int16_t gz_dps; /* x 0.0152671756, 1 LSB = 0.0152671756 deg/s */
+    int16_t gz_dps; /* 1 LSB = 0.0152671756 deg/s */
 } inc_gyro_rect_in_t;
 
 /* state, kept between steps */

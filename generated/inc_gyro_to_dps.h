@@ -30,9 +30,9 @@ typedef struct {
 
 /* outputs */
 typedef struct {
-    int16_t gx_dps; /* x 0.0152671756, 1 LSB = 0.0152671756 dps */
-    int16_t gy_dps; /* x 0.0152671756, 1 LSB = 0.0152671756 dps */
-    int16_t gz_dps; /* x 0.0152671756, 1 LSB = 0.0152671756 dps */
+    int16_t gx_dps; /* 1 LSB = 0.0152671756 dps */
+    int16_t gy_dps; /* 1 LSB = 0.0152671756 dps */
+    int16_t gz_dps; /* 1 LSB = 0.0152671756 dps */
 } inc_gyro_to_dps_out_t;
 
 /*

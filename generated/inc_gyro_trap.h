@@ -20,19 +20,19 @@
 
 /* inputs */
 typedef struct {
-    int16_t gz_dps; /* x 0.0152671756, 1 LSB = 0.0152671756 deg/s */
+    int16_t gz_dps; /* 1 LSB = 0.0152671756 deg/s */
 } inc_gyro_trap_in_t;
 
 /* state, kept between steps */
 typedef struct {
     uint32_t azimuth_deg; /* binary angle, 1 LSB = 8.38190317e-08 deg */
-    int16_t gz_hold_dps; /* x 0.0152671756, 1 LSB = 0.0152671756 deg/s */
+    int16_t gz_hold_dps; /* 1 LSB = 0.0152671756 deg/s */
 } inc_gyro_trap_state_t;
 
 /* outputs */
 typedef struct {
     uint32_t azimuth_deg; /* binary angle, 1 LSB = 8.38190317e-08 deg, error <= 0.00259315129 deg */
-    int16_t gz_hold_dps; /* x 0.0152671756, 1 LSB = 0.0152671756 deg/s */
+    int16_t gz_hold_dps; /* 1 LSB = 0.0152671756 deg/s */
 } inc_gyro_trap_out_t;
 
 /* Sets the state to its initial value: azimuth_deg = 0 deg, gz_hold_dps = 0 deg/s. */

@@ -39,9 +39,9 @@ typedef struct {
     uint16_t offset_x_cnt; /* uQ16.0, 1 LSB = 1 count */
     uint16_t offset_y_cnt; /* uQ16.0, 1 LSB = 1 count */
     uint16_t offset_z_cnt; /* uQ16.0, 1 LSB = 1 count */
-    uint16_t scale_x; /* uQ3.13, 1 LSB = 0.000122070312 1 */
-    uint16_t scale_y; /* uQ3.13, 1 LSB = 0.000122070312 1 */
-    uint16_t scale_z; /* uQ3.13, 1 LSB = 0.000122070312 1 */
+    uint16_t scale_x; /* uQ3.13, 1 LSB = 0.000122070312 */
+    uint16_t scale_y; /* uQ3.13, 1 LSB = 0.000122070312 */
+    uint16_t scale_z; /* uQ3.13, 1 LSB = 0.000122070312 */
 } inc_mmc_calibrate_params_t;
 
 /* outputs */

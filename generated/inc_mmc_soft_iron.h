@@ -31,8 +31,8 @@ typedef struct {
 
 /* outputs */
 typedef struct {
-    uint16_t scale_x; /* uQ3.13, 1 LSB = 0.000122070312 1, error <= 9.15527344e-05 1 */
-    uint16_t scale_y; /* uQ3.13, 1 LSB = 0.000122070312 1, error <= 9.15527344e-05 1 */
+    uint16_t scale_x; /* uQ3.13, 1 LSB = 0.000122070312, error <= 9.15527344e-05 */
+    uint16_t scale_y; /* uQ3.13, 1 LSB = 0.000122070312, error <= 9.15527344e-05 */
 } inc_mmc_soft_iron_out_t;
 
 /*

@@ -224,6 +224,17 @@ def cmd_verify(args: argparse.Namespace) -> int:
     return 0 if all(r.ok for r in rows) else 1
 
 
+def cmd_vectors(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from .verification.vectors import write
+
+    d = _load_design(args.design)
+    path = write(d, Path(args.out), args.count)
+    print(f"wrote {path}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="inclino",
@@ -266,6 +277,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="run L3 in simavr: when installed (auto), required, or not")
     sp.add_argument("--build-dir", metavar="DIR", help="keep the builds here")
     sp.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    sp = add("vectors", cmd_vectors, "write the twin's test vectors as a Unity test (C)")
+    sp.add_argument("--out", metavar="DIR", required=True, help="output folder")
+    sp.add_argument("--count", type=int, default=64, help="vectors per block (default 64)")
     sp = add("filter", cmd_filter, "complementary-filter analysis for a crossover")
     sp.add_argument("--crossover-hz", type=float, default=None, help="default: design.toml")
     sp.add_argument("--method", default=None, help="discretisation (default: design.toml)")

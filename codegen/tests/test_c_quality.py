@@ -380,9 +380,7 @@ def _driver_block(ir: BlockIR, steps: int) -> str:
     lines.append(f"    for (k = 0u; k < {steps}u; k++) {{")
     draws("in", [(s.name, s) for s in ir.inputs])
     draws("params", [(s.name, s) for s in ir.params])
-    args = (
-        (["&state"] if state_sigs else []) + (["&params"] if ir.params else []) + ["&in", "&out"]
-    )
+    args = (["&state"] if state_sigs else []) + (["&params"] if ir.params else []) + ["&in", "&out"]
     lines.append(f"        inc_{inst}_step({', '.join(args)});")
     for s in ir.outputs:
         lines.append(f"        check = mix(check, out.{s.name});")

@@ -12,6 +12,7 @@ declared range are out of contract and are never drawn.
 
 from __future__ import annotations
 
+import ctypes
 import functools
 import itertools
 import math
@@ -88,7 +89,7 @@ def _seed(instance: str, what: str) -> int:
 
 
 @pytest.fixture(scope="module")
-def lib(tmp_path_factory: pytest.TempPathFactory) -> object:
+def lib(tmp_path_factory: pytest.TempPathFactory) -> ctypes.CDLL:
     if not have_compiler():
         pytest.skip("no host C compiler")
     gen = tmp_path_factory.mktemp("fresh_export")
@@ -103,10 +104,10 @@ def _ir(instance: str) -> BlockIR:
 class _Pair:
     """The twin and the C of one instance, stepped together and compared."""
 
-    def __init__(self, lib: object, ir: BlockIR) -> None:
+    def __init__(self, lib: ctypes.CDLL, ir: BlockIR) -> None:
         self.ir = ir
         self.twin = Twin(ir)
-        self.c = CBlock(lib, ir)  # type: ignore[arg-type]
+        self.c = CBlock(lib, ir)
 
     def step(
         self,
@@ -145,7 +146,7 @@ def _draw_all(rng: random.Random, ir: BlockIR) -> tuple[dict, dict, dict]:
 
 
 @pytest.mark.parametrize("instance", _instances())
-def test_random_steps_agree_bit_for_bit(lib: object, instance: str) -> None:
+def test_random_steps_agree_bit_for_bit(lib: ctypes.CDLL, instance: str) -> None:
     ir = _ir(instance)
     pair = _Pair(lib, ir)
     rng = random.Random(_seed(instance, "random"))
@@ -155,7 +156,7 @@ def test_random_steps_agree_bit_for_bit(lib: object, instance: str) -> None:
 
 
 @pytest.mark.parametrize("instance", _instances())
-def test_extreme_combinations_agree_bit_for_bit(lib: object, instance: str) -> None:
+def test_extreme_combinations_agree_bit_for_bit(lib: ctypes.CDLL, instance: str) -> None:
     ir = _ir(instance)
     pair = _Pair(lib, ir)
     states = _state_signals(ir)
@@ -184,9 +185,9 @@ def _stateful() -> list[str]:
 
 
 @pytest.mark.parametrize("instance", _stateful())
-def test_initial_state_is_within_the_state_range(lib: object, instance: str) -> None:
+def test_initial_state_is_within_the_state_range(lib: ctypes.CDLL, instance: str) -> None:
     ir = _ir(instance)
-    init = CBlock(lib, ir).initial_state()  # type: ignore[arg-type]
+    init = CBlock(lib, ir).initial_state()
     assert set(init) == set(ir.state_pairs), f"{instance}: state fields {sorted(init)}"
     for out, s in _state_signals(ir).items():
         lo, hi = raw_range(s)
@@ -198,7 +199,7 @@ def test_initial_state_is_within_the_state_range(lib: object, instance: str) -> 
 
 @pytest.mark.parametrize("instance", _stateful())
 @pytest.mark.parametrize("kind", ["random", "all_hi", "all_lo"])
-def test_threaded_sequences_agree_bit_for_bit(lib: object, instance: str, kind: str) -> None:
+def test_threaded_sequences_agree_bit_for_bit(lib: ctypes.CDLL, instance: str, kind: str) -> None:
     """From the initial state, each side threading its own state, step by step.
 
     ``all_hi``/``all_lo`` hold every input at its top/bottom value: accumulators
@@ -221,7 +222,7 @@ def test_threaded_sequences_agree_bit_for_bit(lib: object, instance: str, kind: 
 
 
 @pytest.mark.parametrize("instance", _instances())
-def test_outputs_stay_within_their_declared_ranges(lib: object, instance: str) -> None:
+def test_outputs_stay_within_their_declared_ranges(lib: ctypes.CDLL, instance: str) -> None:
     """In contract, every output is inside its declared raw range.
 
     The range analysis derives these ranges and downstream blocks take them as
@@ -236,13 +237,13 @@ def test_outputs_stay_within_their_declared_ranges(lib: object, instance: str) -
     rng = random.Random(_seed(instance, "ranges"))
     ranges = {s.name: raw_range(s) for s in ir.outputs if not s.modular}
     params = {s.name: draw(rng, s) for s in ir.params}
-    state = CBlock(lib, ir).initial_state()  # type: ignore[arg-type]
+    state = CBlock(lib, ir).initial_state()
     for k in range(2000):
         inputs = {s.name: draw(rng, s) for s in ir.inputs}
         if not ir.state_pairs:
             params = {s.name: draw(rng, s) for s in ir.params}
         elif k % SEQUENCE_STEPS == 0:  # a new sequence
-            state = CBlock(lib, ir).initial_state()  # type: ignore[arg-type]
+            state = CBlock(lib, ir).initial_state()
         outs, new_state = twin.step(inputs, params, state)
         for name, (lo, hi) in ranges.items():
             assert lo <= outs[name] <= hi, (
