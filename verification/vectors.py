@@ -12,7 +12,6 @@ import math
 from pathlib import Path
 
 import numpy as np
-
 from inclino.codegen.emit import c_literal, environment
 from inclino.codegen.generate import export
 from inclino.codegen.ir import BlockIR, Signal
