@@ -393,16 +393,22 @@ def lower_instance(
         )
     # greedy narrowing, in a fixed order
     mul_nodes = [n.id for n in graph.nodes if n.op in ("mul", "sq")]
+    # (a square has one operand: its knob is (node, 0))
     atan_nodes = [n.id for n in graph.nodes if n.op == "atan2"]
+    wide = Lowerer(inst.name, graph, _boundary(ctx), {}, specs, knobs, inst.atan2_min_radius,
+                   blk.runs == "per_batch", inst.sqrt_min)
+    wide.lower()
     trials: list[tuple[str, object]] = (
         [("state", o) for o in blk.states if o not in angle_outputs]
         + [("atan2", i) for i in atan_nodes]
         + [("out", o) for o in blk.outputs if o not in blk.states or o in angle_outputs]
         + [("param", p) for p in blk.parameters if isinstance(inst.parameters[p], FreeParameter)]
-        + [("mul", i) for i in mul_nodes]
+        + [("mul", (i, k)) for i in mul_nodes for k in (0, 1)]
+        + [("const", i) for i in sorted(wide.wide_constants)]
     )
     for kind, key in trials:
         saved = (dict(knobs.operand_bits), dict(knobs.atan2_bits), dict(out_bits), dict(param_bits))
+        saved_consts = dict(knobs.const_bits)
         saved_states = dict(state_specs)
         if kind == "state":
             st = state_specs[key]  # type: ignore[index]
@@ -420,6 +426,8 @@ def lower_instance(
             knobs.atan2_bits[key] = 16  # type: ignore[index]
         elif kind == "mul":
             knobs.operand_bits[key] = 16  # type: ignore[index]
+        elif kind == "const":
+            knobs.const_bits[key] = 16  # type: ignore[index]
         elif kind == "out":
             out_bits[key] = 16  # type: ignore[index]
         else:
@@ -430,6 +438,7 @@ def lower_instance(
         except CodegenError:
             ok = False
         if not ok:
+            knobs.const_bits = saved_consts
             state_specs.clear()
             state_specs.update(saved_states)
             knobs.operand_bits, knobs.atan2_bits = saved[0], saved[1]

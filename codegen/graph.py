@@ -207,6 +207,17 @@ def live_nodes(g: Graph) -> list[Node]:
     return [n for n in g.nodes if n.id in live]
 
 
+def common_subexpressions(fn: ca.Function) -> ca.Function:
+    """The same Function with repeated subexpressions shared (``casadi.cse``).
+
+    The models write e.g. ``ay * ay`` in two formulas; evaluating it once is what a
+    hand-written kernel would do, and one node gives one rounding.
+    """
+    sym = fn.sx_in()
+    res = ca.cse(fn.call(sym))
+    return ca.Function(fn.name(), sym, res, fn.name_in(), fn.name_out())
+
+
 def build(fn: ca.Function, block: str) -> Graph:
-    """Walk and lift: the graph the lowering consumes."""
-    return lift_wraps(walk(fn, block))
+    """Share subexpressions, walk and lift: the graph the lowering consumes."""
+    return lift_wraps(walk(common_subexpressions(fn), block))

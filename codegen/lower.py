@@ -82,9 +82,10 @@ class Val:
 class Knobs:
     """Word-length choices the format search sets (node id / output name -> bits)."""
 
-    operand_bits: dict[int, int] = field(default_factory=dict)  # mul operands
+    operand_bits: dict[tuple[int, int], int] = field(default_factory=dict)  # (mul node, arg)
     atan2_bits: dict[int, int] = field(default_factory=dict)
     output_bits: dict[str, int] = field(default_factory=dict)
+    const_bits: dict[int, int] = field(default_factory=dict)  # rescale constants, by node
 
 
 @dataclass
@@ -126,6 +127,7 @@ class Lowerer:
         self._atan2_seen = 0
         self._sqrt_seen = 0
         self.sqrt_min = sqrt_min
+        self.wide_constants: set[int] = set()
 
     # --- helpers ------------------------------------------------------------
     def where(self, node: Node) -> str:
@@ -193,8 +195,13 @@ class Lowerer:
         )
         return Val(var, fmt, lo, hi, v.lo, v.hi, err, modular=v.modular, rel=v.rel)
 
-    def rescale(self, v: Val, fmt: Fmt, note: str = "", sat: bool = False) -> Val:
-        """``v`` to a format of another base: one rounded constant multiplication."""
+    def rescale(self, v: Val, fmt: Fmt, note: str = "", sat: bool = False, key: int = -1) -> Val:
+        """``v`` to a format of another base: one rounded constant multiplication.
+
+        The constant is 16 bits when that keeps its rounding under a quarter LSB of
+        the result, else 32 bits; the format search may force 16 bits (knob
+        ``const_bits[key]``) where the error targets allow it.
+        """
         assert v.fmt is not None
         if v.modular:
             raise CodegenError(
@@ -202,12 +209,17 @@ class Lowerer:
             )
         c = v.fmt.scale / fmt.scale
         mag = max(abs(v.raw_lo), abs(v.raw_hi), 1)
-        for cbits in (16, 32):
+        forced = self.knobs.const_bits.get(key)
+        for cbits in (16, 32) if forced is None else (forced, 32):
             k = best_exp(-abs(c), abs(c), 1.0, cbits, True)
             c_raw = round(c / math.ldexp(1.0, k))
             c_err = abs(c - c_raw * math.ldexp(1.0, k))
-            if mag * c_err <= 0.25 or cbits == 32:
+            if k > 0 and cbits == 16:
+                continue  # |c| >= 2^15: a 16-bit constant would need a left shift
+            if forced is not None or mag * c_err <= 0.25 or cbits == 32:
                 break
+        if cbits == 32 and key >= 0:
+            self.wide_constants.add(key)
         # raw' = round(raw * c_raw * 2**k) = round(raw * c_raw / 2**(-k))
         n = -k
         prods = [v.raw_lo * c_raw, v.raw_hi * c_raw]
@@ -347,6 +359,7 @@ class Lowerer:
                 b = self._onto(b, a, node)
             else:
                 a = self._onto(a, b, node)
+        a, b = a.absolute(), b.absolute()  # the rescale's constant is a relative error
         assert a.fmt is not None and b.fmt is not None
         lo_r = a.lo - b.hi if sub else a.lo + b.lo
         hi_r = a.hi - b.lo if sub else a.hi + b.hi
@@ -456,7 +469,8 @@ class Lowerer:
         assert ref.fmt is not None
         lo, hi = v.lo - v.err, v.hi + v.err
         e = best_exp(min(lo, 0.0), max(hi, 0.0), ref.fmt.base, 32, True)
-        return self.rescale(v, Fmt(32, True, ref.fmt.base, e), f"node {node.id}: align scales")
+        return self.rescale(v, Fmt(32, True, ref.fmt.base, e), f"node {node.id}: align scales",
+                            key=node.id)
 
     def _align(self, v: Val, e: int, fmt: Fmt, modular: bool, node: Node) -> Val:
         assert v.fmt is not None
@@ -523,9 +537,10 @@ class Lowerer:
             )
         if a.modular or b.modular:
             raise CodegenError(f"{self.where(node)}: product of an angle (not a scale change)")
-        bits = self.knobs.operand_bits.get(node.id, 32)
-        a = self.operand(a, bits, node)
-        b = a if square else self.operand(b, bits, node)
+        bits_a = self.knobs.operand_bits.get((node.id, 0), 32)
+        bits_b = self.knobs.operand_bits.get((node.id, 1), 32)
+        a = self.operand(a, bits_a, node)
+        b = a if square else self.operand(b, bits_b, node)
         assert a.fmt is not None and b.fmt is not None
         if square:
             cands = [a.raw_lo * a.raw_lo, a.raw_hi * a.raw_hi]
@@ -723,7 +738,7 @@ class Lowerer:
         a, b = a.absolute(), b.absolute()
         assert a.fmt is not None and b.fmt is not None
         if not a.fmt.same_base(b.fmt):
-            b = self._onto(b, a, node)
+            b = self._onto(b, a, node).absolute()
         assert a.fmt is not None and b.fmt is not None
         e = min(a.fmt.exp, b.fmt.exp)
         lo = min(shift_round(a.raw_lo, e - a.fmt.exp), shift_round(b.raw_lo, e - b.fmt.exp))

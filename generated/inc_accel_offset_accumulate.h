@@ -7,7 +7,8 @@
  *
  * Formats: real value = raw * LSB. Ranges are the design ranges where
  * design.toml sets them, else the derived ones; error bounds are against the
- * float model (CasADi, level L0) on the same inputs.
+ * float model (CasADi, level L0) on the same inputs, and hold while
+ * it runs for at most 500 samples per batch (sampling.calibration_samples; the state ranges assume it).
  *
  *   in x_cnt: int16_t, LSB 1 count, range [-32768, 32767]
  *   in y_cnt: int16_t, LSB 1 count, range [-32768, 32767]

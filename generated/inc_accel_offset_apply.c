@@ -20,7 +20,7 @@ void inc_accel_offset_apply_step(const inc_accel_offset_apply_params_t *params, 
     const int16_t t1 = params->ax_offset_cnt;
 
     /* node 2: align binary point */
-    const int32_t t2 = (int32_t)(inc_lsl32((int32_t)t0, 2u));
+    const int32_t t2 = inc_lsl32((int32_t)t0, 2u);
 
     /* - */
     const int32_t t3 = (int32_t)((int32_t)t2 - (int32_t)t1);
@@ -32,7 +32,7 @@ void inc_accel_offset_apply_step(const inc_accel_offset_apply_params_t *params, 
     const int16_t t5 = params->ay_offset_cnt;
 
     /* node 5: align binary point */
-    const int32_t t6 = (int32_t)(inc_lsl32((int32_t)t4, 2u));
+    const int32_t t6 = inc_lsl32((int32_t)t4, 2u);
 
     /* - */
     const int32_t t7 = (int32_t)((int32_t)t6 - (int32_t)t5);
@@ -44,7 +44,7 @@ void inc_accel_offset_apply_step(const inc_accel_offset_apply_params_t *params, 
     const int16_t t9 = params->az_offset_cnt;
 
     /* node 8: align binary point */
-    const int32_t t10 = (int32_t)(inc_lsl32((int32_t)t8, 2u));
+    const int32_t t10 = inc_lsl32((int32_t)t8, 2u);
 
     /* - */
     const int32_t t11 = (int32_t)((int32_t)t10 - (int32_t)t9);

@@ -21,13 +21,13 @@ void inc_attitude_step(const inc_attitude_in_t *in, inc_attitude_out_t *out)
     const int16_t t1 = in->ay_cnt;
 
     /* * */
-    const int32_t t2 = (int32_t)(inc_rshift_round32(inc_mul16x16(t1, t1), 0u));
+    const int32_t t2 = inc_mul16x16(t1, t1);
 
     /* az_cnt */
     const int16_t t3 = in->az_cnt;
 
     /* * */
-    const int32_t t4 = (int32_t)(inc_rshift_round32(inc_mul16x16(t3, t3), 0u));
+    const int32_t t4 = inc_mul16x16(t3, t3);
 
     /* + */
     const uint32_t t5 = (uint32_t)((uint32_t)t2 + (uint32_t)t4);
@@ -36,10 +36,10 @@ void inc_attitude_step(const inc_attitude_in_t *in, inc_attitude_out_t *out)
     const uint16_t t6 = inc_isqrt32((uint32_t)t5);
 
     /* atan2 y to int32 */
-    const int32_t t7 = (int32_t)((int32_t)t0);
+    const int32_t t7 = (int32_t)t0;
 
     /* atan2 x to int32 */
-    const int32_t t8 = (int32_t)((int32_t)t6);
+    const int32_t t8 = (int32_t)t6;
 
     /* atan2 -> binary angle */
     const uint16_t t9 = inc_atan2_bam16((int32_t)t7, (int32_t)t8);
@@ -48,56 +48,47 @@ void inc_attitude_step(const inc_attitude_in_t *in, inc_attitude_out_t *out)
     const int16_t t10 = inc_bam16_to_signed((uint16_t)(uint32_t)t9);
 
     /* * */
-    const int32_t t11 = (int32_t)(inc_rshift_round32(inc_mul16x16(t0, t0), 0u));
-
-    /* * */
-    const int32_t t12 = (int32_t)(inc_rshift_round32(inc_mul16x16(t3, t3), 0u));
+    const int32_t t11 = inc_mul16x16(t0, t0);
 
     /* + */
-    const uint32_t t13 = (uint32_t)((uint32_t)t11 + (uint32_t)t12);
+    const uint32_t t12 = (uint32_t)((uint32_t)t11 + (uint32_t)t4);
 
     /* sqrt (floor) */
-    const uint16_t t14 = inc_isqrt32((uint32_t)t13);
+    const uint16_t t13 = inc_isqrt32((uint32_t)t12);
 
     /* atan2 y to int32 */
-    const int32_t t15 = (int32_t)((int32_t)t1);
+    const int32_t t14 = (int32_t)t1;
 
     /* atan2 x to int32 */
-    const int32_t t16 = (int32_t)((int32_t)t14);
+    const int32_t t15 = (int32_t)t13;
 
     /* atan2 -> binary angle */
-    const uint16_t t17 = inc_atan2_bam16((int32_t)t15, (int32_t)t16);
+    const uint16_t t16 = inc_atan2_bam16((int32_t)t14, (int32_t)t15);
 
     /* as a signed angle */
-    const int16_t t18 = inc_bam16_to_signed((uint16_t)(uint32_t)t17);
-
-    /* * */
-    const int32_t t19 = (int32_t)(inc_rshift_round32(inc_mul16x16(t0, t0), 0u));
-
-    /* * */
-    const int32_t t20 = (int32_t)(inc_rshift_round32(inc_mul16x16(t1, t1), 0u));
+    const int16_t t17 = inc_bam16_to_signed((uint16_t)(uint32_t)t16);
 
     /* + */
-    const uint32_t t21 = (uint32_t)((uint32_t)t19 + (uint32_t)t20);
+    const uint32_t t18 = (uint32_t)((uint32_t)t11 + (uint32_t)t2);
 
     /* sqrt (floor) */
-    const uint16_t t22 = inc_isqrt32((uint32_t)t21);
+    const uint16_t t19 = inc_isqrt32((uint32_t)t18);
 
     /* atan2 y to int32 */
-    const int32_t t23 = (int32_t)((int32_t)t22);
+    const int32_t t20 = (int32_t)t19;
 
     /* atan2 x to int32 */
-    const int32_t t24 = (int32_t)((int32_t)t3);
+    const int32_t t21 = (int32_t)t3;
 
     /* atan2 -> binary angle */
-    const uint16_t t25 = inc_atan2_bam16((int32_t)t23, (int32_t)t24);
+    const uint16_t t22 = inc_atan2_bam16((int32_t)t20, (int32_t)t21);
 
     /* roll_deg */
     out->roll_deg = t10;
 
     /* pitch_deg */
-    out->pitch_deg = t18;
+    out->pitch_deg = t17;
 
     /* tilt_deg */
-    out->tilt_deg = t25;
+    out->tilt_deg = t22;
 }

@@ -21,10 +21,10 @@ void inc_bm_azimuth_step(const inc_bm_azimuth_in_t *in, inc_bm_azimuth_out_t *ou
     const int16_t t1 = in->my_cnt;
 
     /* atan2 y to int32 */
-    const int32_t t2 = (int32_t)((int32_t)t0);
+    const int32_t t2 = (int32_t)t0;
 
     /* atan2 x to int32 */
-    const int32_t t3 = (int32_t)((int32_t)t1);
+    const int32_t t3 = (int32_t)t1;
 
     /* atan2 -> binary angle */
     const uint16_t t4 = inc_atan2_bam16((int32_t)t2, (int32_t)t3);

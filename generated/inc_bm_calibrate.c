@@ -20,7 +20,7 @@ void inc_bm_calibrate_step(const inc_bm_calibrate_params_t *params, const inc_bm
     const int16_t t1 = params->offset_x_cnt;
 
     /* node 2: align binary point */
-    const int32_t t2 = (int32_t)(inc_lsl32((int32_t)t0, 2u));
+    const int32_t t2 = inc_lsl32((int32_t)t0, 2u);
 
     /* - */
     const int32_t t3 = (int32_t)((int32_t)t2 - (int32_t)t1);
@@ -29,7 +29,7 @@ void inc_bm_calibrate_step(const inc_bm_calibrate_params_t *params, const inc_bm
     const uint16_t t4 = params->scale_x;
 
     /* * */
-    const int32_t t5 = (int32_t)(inc_mul32x32_rshift_round((int32_t)t3, (int32_t)t4, 0u));
+    const int32_t t5 = inc_mul32x32_rshift_round((int32_t)t3, (int32_t)t4, 0u);
 
     /* my_cnt */
     const int16_t t6 = in->my_cnt;
@@ -38,7 +38,7 @@ void inc_bm_calibrate_step(const inc_bm_calibrate_params_t *params, const inc_bm
     const int16_t t7 = params->offset_y_cnt;
 
     /* node 7: align binary point */
-    const int32_t t8 = (int32_t)(inc_lsl32((int32_t)t6, 2u));
+    const int32_t t8 = inc_lsl32((int32_t)t6, 2u);
 
     /* - */
     const int32_t t9 = (int32_t)((int32_t)t8 - (int32_t)t7);
@@ -47,7 +47,7 @@ void inc_bm_calibrate_step(const inc_bm_calibrate_params_t *params, const inc_bm
     const uint16_t t10 = params->scale_y;
 
     /* * */
-    const int32_t t11 = (int32_t)(inc_mul32x32_rshift_round((int32_t)t9, (int32_t)t10, 0u));
+    const int32_t t11 = inc_mul32x32_rshift_round((int32_t)t9, (int32_t)t10, 0u);
 
     /* mz_cnt */
     const int16_t t12 = in->mz_cnt;
@@ -56,7 +56,7 @@ void inc_bm_calibrate_step(const inc_bm_calibrate_params_t *params, const inc_bm
     const int16_t t13 = params->offset_z_cnt;
 
     /* node 12: align binary point */
-    const int32_t t14 = (int32_t)(inc_lsl32((int32_t)t12, 2u));
+    const int32_t t14 = inc_lsl32((int32_t)t12, 2u);
 
     /* - */
     const int32_t t15 = (int32_t)((int32_t)t14 - (int32_t)t13);
@@ -65,7 +65,7 @@ void inc_bm_calibrate_step(const inc_bm_calibrate_params_t *params, const inc_bm
     const uint16_t t16 = params->scale_z;
 
     /* * */
-    const int32_t t17 = (int32_t)(inc_mul32x32_rshift_round((int32_t)t15, (int32_t)t16, 0u));
+    const int32_t t17 = inc_mul32x32_rshift_round((int32_t)t15, (int32_t)t16, 0u);
 
     /* output mx_cal_cnt to int16_t sQ14.1 */
     const int32_t t18_w = inc_shift_round32((int32_t)t5, 14);

@@ -23,7 +23,7 @@ void inc_bm_calibrate_matrix_step(const inc_bm_calibrate_matrix_params_t *params
     const int16_t t2 = params->c_x_cnt;
 
     /* node 3: align binary point */
-    const int32_t t3 = (int32_t)(inc_lsl32((int32_t)t1, 3u));
+    const int32_t t3 = inc_lsl32((int32_t)t1, 3u);
 
     /* - */
     const int32_t t4 = (int32_t)((int32_t)t3 - (int32_t)t2);
@@ -32,7 +32,7 @@ void inc_bm_calibrate_matrix_step(const inc_bm_calibrate_matrix_params_t *params
     const int16_t t5 = (int16_t)(inc_shift_round32((int32_t)t4, 2));
 
     /* * */
-    const int32_t t6 = (int32_t)(inc_rshift_round32(inc_mul16x16(t0, t5), 0u));
+    const int32_t t6 = inc_mul16x16(t0, t5);
 
     /* w_01 */
     const int16_t t7 = params->w_01;
@@ -44,19 +44,19 @@ void inc_bm_calibrate_matrix_step(const inc_bm_calibrate_matrix_params_t *params
     const int16_t t9 = params->c_y_cnt;
 
     /* node 8: align binary point */
-    const int32_t t10 = (int32_t)(inc_lsl32((int32_t)t8, 3u));
+    const int32_t t10 = inc_lsl32((int32_t)t8, 3u);
 
     /* - */
     const int32_t t11 = (int32_t)((int32_t)t10 - (int32_t)t9);
 
     /* * */
-    const int32_t t12 = (int32_t)(inc_mul32x16_rshift_round((int32_t)t11, t7, 0u));
+    const int32_t t12 = inc_mul32x16_rshift_round((int32_t)t11, t7, 0u);
 
     /* node 10: align binary point */
-    const int32_t t13 = (int32_t)(inc_lsl32((int32_t)t6, 1u));
+    const int32_t t13 = inc_lsl32((int32_t)t6, 1u);
 
     /* node 10: align binary point */
-    const int32_t t14 = (int32_t)(inc_shift_round32((int32_t)t12, 1));
+    const int32_t t14 = inc_shift_round32((int32_t)t12, 1);
 
     /* + */
     const int32_t t15 = (int32_t)((int32_t)t13 + (int32_t)t14);
@@ -71,16 +71,16 @@ void inc_bm_calibrate_matrix_step(const inc_bm_calibrate_matrix_params_t *params
     const int16_t t18 = params->c_z_cnt;
 
     /* node 14: align binary point */
-    const int32_t t19 = (int32_t)(inc_lsl32((int32_t)t17, 3u));
+    const int32_t t19 = inc_lsl32((int32_t)t17, 3u);
 
     /* - */
     const int32_t t20 = (int32_t)((int32_t)t19 - (int32_t)t18);
 
     /* * */
-    const int32_t t21 = (int32_t)(inc_mul32x16_rshift_round((int32_t)t20, t16, 0u));
+    const int32_t t21 = inc_mul32x16_rshift_round((int32_t)t20, t16, 0u);
 
     /* node 16: align binary point */
-    const int32_t t22 = (int32_t)(inc_shift_round32((int32_t)t21, 1));
+    const int32_t t22 = inc_shift_round32((int32_t)t21, 1);
 
     /* + */
     const int32_t t23 = (int32_t)((int32_t)t15 + (int32_t)t22);
@@ -92,19 +92,19 @@ void inc_bm_calibrate_matrix_step(const inc_bm_calibrate_matrix_params_t *params
     const int16_t t25 = (int16_t)(inc_shift_round32((int32_t)t4, 2));
 
     /* * */
-    const int32_t t26 = (int32_t)(inc_rshift_round32(inc_mul16x16(t24, t25), 0u));
+    const int32_t t26 = inc_mul16x16(t24, t25);
 
     /* w_11 */
     const int16_t t27 = params->w_11;
 
     /* * */
-    const int32_t t28 = (int32_t)(inc_mul32x16_rshift_round((int32_t)t11, t27, 0u));
+    const int32_t t28 = inc_mul32x16_rshift_round((int32_t)t11, t27, 0u);
 
     /* node 21: align binary point */
-    const int32_t t29 = (int32_t)(inc_lsl32((int32_t)t26, 1u));
+    const int32_t t29 = inc_lsl32((int32_t)t26, 1u);
 
     /* node 21: align binary point */
-    const int32_t t30 = (int32_t)(inc_shift_round32((int32_t)t28, 1));
+    const int32_t t30 = inc_shift_round32((int32_t)t28, 1);
 
     /* + */
     const int32_t t31 = (int32_t)((int32_t)t29 + (int32_t)t30);
@@ -113,10 +113,10 @@ void inc_bm_calibrate_matrix_step(const inc_bm_calibrate_matrix_params_t *params
     const int16_t t32 = params->w_12;
 
     /* * */
-    const int32_t t33 = (int32_t)(inc_mul32x16_rshift_round((int32_t)t20, t32, 0u));
+    const int32_t t33 = inc_mul32x16_rshift_round((int32_t)t20, t32, 0u);
 
     /* node 24: align binary point */
-    const int32_t t34 = (int32_t)(inc_shift_round32((int32_t)t33, 1));
+    const int32_t t34 = inc_shift_round32((int32_t)t33, 1);
 
     /* + */
     const int32_t t35 = (int32_t)((int32_t)t31 + (int32_t)t34);
@@ -128,19 +128,19 @@ void inc_bm_calibrate_matrix_step(const inc_bm_calibrate_matrix_params_t *params
     const int16_t t37 = (int16_t)(inc_shift_round32((int32_t)t4, 2));
 
     /* * */
-    const int32_t t38 = (int32_t)(inc_rshift_round32(inc_mul16x16(t36, t37), 0u));
+    const int32_t t38 = inc_mul16x16(t36, t37);
 
     /* w_21 */
     const int16_t t39 = params->w_21;
 
     /* * */
-    const int32_t t40 = (int32_t)(inc_mul32x16_rshift_round((int32_t)t11, t39, 0u));
+    const int32_t t40 = inc_mul32x16_rshift_round((int32_t)t11, t39, 0u);
 
     /* node 29: align binary point */
-    const int32_t t41 = (int32_t)(inc_lsl32((int32_t)t38, 1u));
+    const int32_t t41 = inc_lsl32((int32_t)t38, 1u);
 
     /* node 29: align binary point */
-    const int32_t t42 = (int32_t)(inc_shift_round32((int32_t)t40, 1));
+    const int32_t t42 = inc_shift_round32((int32_t)t40, 1);
 
     /* + */
     const int32_t t43 = (int32_t)((int32_t)t41 + (int32_t)t42);
@@ -149,10 +149,10 @@ void inc_bm_calibrate_matrix_step(const inc_bm_calibrate_matrix_params_t *params
     const int16_t t44 = params->w_22;
 
     /* * */
-    const int32_t t45 = (int32_t)(inc_mul32x16_rshift_round((int32_t)t20, t44, 0u));
+    const int32_t t45 = inc_mul32x16_rshift_round((int32_t)t20, t44, 0u);
 
     /* node 32: align binary point */
-    const int32_t t46 = (int32_t)(inc_shift_round32((int32_t)t45, 1));
+    const int32_t t46 = inc_shift_round32((int32_t)t45, 1);
 
     /* + */
     const int32_t t47 = (int32_t)((int32_t)t43 + (int32_t)t46);

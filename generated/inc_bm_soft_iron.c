@@ -42,7 +42,7 @@ void inc_bm_soft_iron_step(const inc_bm_soft_iron_in_t *in, inc_bm_soft_iron_out
 
     /* / */
     /* division by a non-constant: a per-batch block (runs once per calibration) */
-    const int32_t t9 = (int32_t)(inc_div_round32(inc_lsl32((int32_t)t6, 15u), (int32_t)t8));
+    const int32_t t9 = inc_div_round32(inc_lsl32((int32_t)t6, 15u), (int32_t)t8);
 
     /* 1 LSB */
     const int16_t t10 = (int16_t)1;
@@ -52,7 +52,7 @@ void inc_bm_soft_iron_step(const inc_bm_soft_iron_in_t *in, inc_bm_soft_iron_out
 
     /* / */
     /* division by a non-constant: a per-batch block (runs once per calibration) */
-    const int32_t t12 = (int32_t)(inc_div_round32(inc_lsl32((int32_t)t6, 15u), (int32_t)t11));
+    const int32_t t12 = inc_div_round32(inc_lsl32((int32_t)t6, 15u), (int32_t)t11);
 
     /* output scale_x to uint16_t uQ3.13 */
     const int32_t t13_w = inc_shift_round32((int32_t)t9, 3);

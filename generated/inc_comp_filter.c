@@ -37,28 +37,28 @@ void inc_comp_filter_step(inc_comp_filter_state_t *state, const inc_comp_filter_
     const int16_t t5 = in->gz_dps;
 
     /* node 15: align scales */
-    const int32_t t6 = (int32_t)(inc_mul32x32_rshift_round((int32_t)t4, INT32_C(1941930109), 31u));
+    const int32_t t6 = inc_mul32x16_rshift_round((int32_t)t4, (int16_t)29632, 15u);
 
     /* node 15: align binary point */
-    const int32_t t7 = (int32_t)(inc_shift_round32((int32_t)t6, 4));
+    const int32_t t7 = inc_shift_round32((int32_t)t6, 4);
 
     /* node 15: align binary point */
-    const int32_t t8 = (int32_t)(inc_lsl32((int32_t)t5, 15u));
+    const int32_t t8 = inc_lsl32((int32_t)t5, 15u);
 
     /* - */
     const int32_t t9 = (int32_t)((int32_t)t7 - (int32_t)t8);
 
     /* node 16: align scales */
-    const int32_t t10 = (int32_t)(inc_mul32x32_rshift_round((int32_t)t9, INT32_C(1903942096), 30u));
+    const int32_t t10 = inc_mul32x16_rshift_round((int32_t)t9, (int16_t)29052, 14u);
 
     /* node 16: to the common binary point */
-    const int32_t t11 = (int32_t)(inc_shift_round32((int32_t)t10, 5));
+    const int32_t t11 = inc_shift_round32((int32_t)t10, 5);
 
     /* + (modulo 2^32: wrapped below) */
     const uint32_t t12 = (uint32_t)((uint32_t)t0 + (uint32_t)t11);
 
     /* wrap to [0, 360) */
-    const uint32_t t13 = (uint32_t)(uint32_t)t12;
+    const uint32_t t13 = t12;
 
     /* azimuth_deg */
     out->azimuth_deg = t13;

@@ -11,7 +11,7 @@
  *
  *   in gz_dps: int16_t, LSB 0.0152671756 deg/s, range [-500.274809, 500.259542]
  *   in mag_azimuth_deg: uint16_t, LSB 0.00549316406 deg, wraps at 360 deg; binary angle: wraps at 360 deg
- *   out azimuth_deg: uint32_t, LSB 8.38190317e-08 deg, wraps at 360 deg, error <= 1.458819e-05 deg; binary angle: wraps at 360 deg
+ *   out azimuth_deg: uint32_t, LSB 8.38190317e-08 deg, wraps at 360 deg, error <= 0.0121413867 deg; binary angle: wraps at 360 deg
  */
 #ifndef INC_COMP_FILTER_H
 #define INC_COMP_FILTER_H
@@ -31,7 +31,7 @@ typedef struct {
 
 /* outputs */
 typedef struct {
-    uint32_t azimuth_deg; /* binary angle, 1 LSB = 8.38190317e-08 deg, error <= 1.458819e-05 deg */
+    uint32_t azimuth_deg; /* binary angle, 1 LSB = 8.38190317e-08 deg, error <= 0.0121413867 deg */
 } inc_comp_filter_out_t;
 
 /* Sets the state to its initial value: azimuth_deg = 0 deg. */

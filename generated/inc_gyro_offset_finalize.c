@@ -27,7 +27,7 @@ void inc_gyro_offset_finalize_step(const inc_gyro_offset_finalize_in_t *in, inc_
 
     /* / */
     /* division by a non-constant: a per-batch block (runs once per calibration) */
-    const int32_t t4 = (int32_t)(inc_div_round32(inc_lsl32((int32_t)t0, 6u), (int32_t)t3));
+    const int32_t t4 = inc_div_round32(inc_lsl32((int32_t)t0, 6u), (int32_t)t3);
 
     /* sum_y_cnt */
     const int32_t t5 = in->sum_y_cnt;
@@ -40,7 +40,7 @@ void inc_gyro_offset_finalize_step(const inc_gyro_offset_finalize_in_t *in, inc_
 
     /* / */
     /* division by a non-constant: a per-batch block (runs once per calibration) */
-    const int32_t t8 = (int32_t)(inc_div_round32(inc_lsl32((int32_t)t5, 6u), (int32_t)t7));
+    const int32_t t8 = inc_div_round32(inc_lsl32((int32_t)t5, 6u), (int32_t)t7);
 
     /* sum_z_cnt */
     const int32_t t9 = in->sum_z_cnt;
@@ -53,7 +53,7 @@ void inc_gyro_offset_finalize_step(const inc_gyro_offset_finalize_in_t *in, inc_
 
     /* / */
     /* division by a non-constant: a per-batch block (runs once per calibration) */
-    const int32_t t12 = (int32_t)(inc_div_round32(inc_lsl32((int32_t)t9, 6u), (int32_t)t11));
+    const int32_t t12 = inc_div_round32(inc_lsl32((int32_t)t9, 6u), (int32_t)t11);
 
     /* output gx_offset_cnt to int16_t sQ13.2 */
     const int32_t t13_w = inc_shift_round32((int32_t)t4, 4);

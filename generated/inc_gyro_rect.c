@@ -25,16 +25,16 @@ void inc_gyro_rect_step(inc_gyro_rect_state_t *state, const inc_gyro_rect_in_t *
     const int16_t t1 = in->gz_dps;
 
     /* node 4: align scales */
-    const int32_t t2 = (int32_t)(inc_mul32x32_rshift_round((int32_t)t1, INT32_C(1909923506), 15u));
+    const int32_t t2 = inc_mul32x32_rshift_round((int32_t)t1, INT32_C(1909923506), 15u);
 
     /* node 4: to the common binary point */
-    const int32_t t3 = (int32_t)(inc_shift_round32((int32_t)t2, 5));
+    const int32_t t3 = inc_shift_round32((int32_t)t2, 5);
 
     /* - (modulo 2^32: wrapped below) */
     const uint32_t t4 = (uint32_t)((uint32_t)t0 - (uint32_t)t3);
 
     /* wrap to [0, 360) */
-    const uint32_t t5 = (uint32_t)(uint32_t)t4;
+    const uint32_t t5 = t4;
 
     /* azimuth_deg */
     out->azimuth_deg = t5;

@@ -10,7 +10,7 @@
  * float model (CasADi, level L0) on the same inputs.
  *
  *   in gz_dps: int16_t, LSB 0.0152671756 deg/s, range [-500.274809, 500.259542]
- *   out azimuth_deg: uint32_t, LSB 8.38190317e-08 deg, wraps at 360 deg, error <= 0.00259315129 deg; binary angle: wraps at 360 deg
+ *   out azimuth_deg: uint32_t, LSB 8.38190317e-08 deg, wraps at 360 deg, error <= 0.00260798066 deg; binary angle: wraps at 360 deg
  */
 #ifndef INC_GYRO_RECT_H
 #define INC_GYRO_RECT_H
@@ -29,7 +29,7 @@ typedef struct {
 
 /* outputs */
 typedef struct {
-    uint32_t azimuth_deg; /* binary angle, 1 LSB = 8.38190317e-08 deg, error <= 0.00259315129 deg */
+    uint32_t azimuth_deg; /* binary angle, 1 LSB = 8.38190317e-08 deg, error <= 0.00260798066 deg */
 } inc_gyro_rect_out_t;
 
 /* Sets the state to its initial value: azimuth_deg = 0 deg. */

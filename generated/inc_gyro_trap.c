@@ -32,16 +32,16 @@ void inc_gyro_trap_step(inc_gyro_trap_state_t *state, const inc_gyro_trap_in_t *
     const int32_t t3 = (int32_t)((int32_t)t1 + (int32_t)t2);
 
     /* node 6: align scales */
-    const int32_t t4 = (int32_t)(inc_mul32x32_rshift_round((int32_t)t3, INT32_C(1909923506), 16u));
+    const int32_t t4 = inc_mul32x32_rshift_round((int32_t)t3, INT32_C(1909923506), 16u);
 
     /* node 6: to the common binary point */
-    const int32_t t5 = (int32_t)(inc_shift_round32((int32_t)t4, 5));
+    const int32_t t5 = inc_shift_round32((int32_t)t4, 5);
 
     /* - (modulo 2^32: wrapped below) */
     const uint32_t t6 = (uint32_t)((uint32_t)t0 - (uint32_t)t5);
 
     /* wrap to [0, 360) */
-    const uint32_t t7 = (uint32_t)(uint32_t)t6;
+    const uint32_t t7 = t6;
 
     /* azimuth_deg */
     out->azimuth_deg = t7;

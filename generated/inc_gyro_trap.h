@@ -10,7 +10,7 @@
  * float model (CasADi, level L0) on the same inputs.
  *
  *   in gz_dps: int16_t, LSB 0.0152671756 deg/s, range [-500.274809, 500.259542]
- *   out azimuth_deg: uint32_t, LSB 8.38190317e-08 deg, wraps at 360 deg, error <= 0.00259315129 deg; binary angle: wraps at 360 deg
+ *   out azimuth_deg: uint32_t, LSB 8.38190317e-08 deg, wraps at 360 deg, error <= 0.00260798066 deg; binary angle: wraps at 360 deg
  *   out gz_hold_dps: int16_t, LSB 0.0152671756 deg/s, range [-500.274809, 500.259542], error <= 0 deg/s
  */
 #ifndef INC_GYRO_TRAP_H
@@ -31,7 +31,7 @@ typedef struct {
 
 /* outputs */
 typedef struct {
-    uint32_t azimuth_deg; /* binary angle, 1 LSB = 8.38190317e-08 deg, error <= 0.00259315129 deg */
+    uint32_t azimuth_deg; /* binary angle, 1 LSB = 8.38190317e-08 deg, error <= 0.00260798066 deg */
     int16_t gz_hold_dps; /* 1 LSB = 0.0152671756 deg/s */
 } inc_gyro_trap_out_t;
 

@@ -26,7 +26,7 @@ void inc_mmc_calibrate_step(const inc_mmc_calibrate_params_t *params, const inc_
     const uint16_t t3 = params->scale_x;
 
     /* * */
-    const int32_t t4 = (int32_t)(inc_mul32x32_rshift_round((int32_t)t2, (int32_t)t3, 0u));
+    const int32_t t4 = inc_mul32x32_rshift_round((int32_t)t2, (int32_t)t3, 0u);
 
     /* my_cnt */
     const uint16_t t5 = in->my_cnt;
@@ -41,7 +41,7 @@ void inc_mmc_calibrate_step(const inc_mmc_calibrate_params_t *params, const inc_
     const uint16_t t8 = params->scale_y;
 
     /* * */
-    const int32_t t9 = (int32_t)(inc_mul32x32_rshift_round((int32_t)t7, (int32_t)t8, 0u));
+    const int32_t t9 = inc_mul32x32_rshift_round((int32_t)t7, (int32_t)t8, 0u);
 
     /* mz_cnt */
     const uint16_t t10 = in->mz_cnt;
@@ -56,7 +56,7 @@ void inc_mmc_calibrate_step(const inc_mmc_calibrate_params_t *params, const inc_
     const uint16_t t13 = params->scale_z;
 
     /* * */
-    const int32_t t14 = (int32_t)(inc_mul32x32_rshift_round((int32_t)t12, (int32_t)t13, 0u));
+    const int32_t t14 = inc_mul32x32_rshift_round((int32_t)t12, (int32_t)t13, 0u);
 
     /* output mx_cal_cnt to int16_t sQ13.2 */
     const int32_t t15_w = inc_shift_round32((int32_t)t4, 11);

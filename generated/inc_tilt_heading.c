@@ -21,7 +21,7 @@ void inc_tilt_heading_step(const inc_tilt_heading_in_t *in, inc_tilt_heading_out
     const int16_t t1 = in->ax_cnt;
 
     /* * */
-    const int32_t t2 = (int32_t)(inc_rshift_round32(inc_mul16x16(t0, t1), 0u));
+    const int32_t t2 = inc_mul16x16(t0, t1);
 
     /* mx_cnt */
     const int16_t t3 = in->mx_cnt;
@@ -30,25 +30,25 @@ void inc_tilt_heading_step(const inc_tilt_heading_in_t *in, inc_tilt_heading_out
     const int16_t t4 = in->az_cnt;
 
     /* * */
-    const int32_t t5 = (int32_t)(inc_rshift_round32(inc_mul16x16(t3, t4), 0u));
+    const int32_t t5 = inc_mul16x16(t3, t4);
 
     /* - */
     const int32_t t6 = (int32_t)((int32_t)t2 - (int32_t)t5);
 
     /* * */
-    const int32_t t7 = (int32_t)(inc_rshift_round32(inc_mul16x16(t1, t1), 0u));
+    const int32_t t7 = inc_mul16x16(t1, t1);
 
     /* ay_cnt */
     const int16_t t8 = in->ay_cnt;
 
     /* * */
-    const int32_t t9 = (int32_t)(inc_rshift_round32(inc_mul16x16(t8, t8), 0u));
+    const int32_t t9 = inc_mul16x16(t8, t8);
 
     /* + */
     const uint32_t t10 = (uint32_t)((uint32_t)t7 + (uint32_t)t9);
 
     /* * */
-    const int32_t t11 = (int32_t)(inc_rshift_round32(inc_mul16x16(t4, t4), 0u));
+    const int32_t t11 = inc_mul16x16(t4, t4);
 
     /* + */
     const uint32_t t12 = (uint32_t)((uint32_t)t10 + (uint32_t)t11);
@@ -57,68 +57,62 @@ void inc_tilt_heading_step(const inc_tilt_heading_in_t *in, inc_tilt_heading_out
     const uint16_t t13 = inc_isqrt32((uint32_t)t12);
 
     /* * */
-    const int32_t t14 = (int32_t)(inc_mul32x32_rshift_round((int32_t)t6, (int32_t)t13, 15u));
+    const int32_t t14 = inc_mul32x32_rshift_round((int32_t)t6, (int32_t)t13, 15u);
 
     /* my_cnt */
     const int16_t t15 = in->my_cnt;
 
-    /* * */
-    const int32_t t16 = (int32_t)(inc_rshift_round32(inc_mul16x16(t1, t1), 0u));
+    /* + */
+    const uint32_t t16 = (uint32_t)((uint32_t)t7 + (uint32_t)t11);
+
+    /* node 19: operand to 32 bits */
+    const int32_t t17 = (int32_t)((((uint32_t)t16 >> 0u) + 1u) >> 1);
 
     /* * */
-    const int32_t t17 = (int32_t)(inc_rshift_round32(inc_mul16x16(t4, t4), 0u));
+    const int32_t t18 = inc_mul32x16_rshift_round((int32_t)t17, t15, 14u);
+
+    /* * */
+    const int32_t t19 = inc_mul16x16(t3, t1);
+
+    /* * */
+    const int32_t t20 = inc_mul16x16(t0, t4);
 
     /* + */
-    const uint32_t t18 = (uint32_t)((uint32_t)t16 + (uint32_t)t17);
-
-    /* node 21: operand to 32 bits */
-    const int32_t t19 = (int32_t)((((uint32_t)t18 >> 0u) + 1u) >> 1);
+    const int32_t t21 = (int32_t)((int32_t)t19 + (int32_t)t20);
 
     /* * */
-    const int32_t t20 = (int32_t)(inc_mul32x16_rshift_round((int32_t)t19, t15, 14u));
+    const int32_t t22 = inc_mul32x16_rshift_round((int32_t)t21, t8, 15u);
 
-    /* * */
-    const int32_t t21 = (int32_t)(inc_rshift_round32(inc_mul16x16(t3, t1), 0u));
+    /* node 24: align binary point */
+    const int32_t t23 = inc_shift_round32((int32_t)t18, 1);
 
-    /* * */
-    const int32_t t22 = (int32_t)(inc_rshift_round32(inc_mul16x16(t0, t4), 0u));
-
-    /* + */
-    const int32_t t23 = (int32_t)((int32_t)t21 + (int32_t)t22);
-
-    /* * */
-    const int32_t t24 = (int32_t)(inc_mul32x16_rshift_round((int32_t)t23, t8, 15u));
-
-    /* node 26: align binary point */
-    const int32_t t25 = (int32_t)(inc_shift_round32((int32_t)t20, 1));
-
-    /* node 26: align binary point */
-    const int32_t t26 = (int32_t)(inc_shift_round32((int32_t)t24, 1));
+    /* node 24: align binary point */
+    const int32_t t24 = inc_shift_round32((int32_t)t22, 1);
 
     /* - */
-    const int32_t t27 = (int32_t)((int32_t)t25 - (int32_t)t26);
+    const int32_t t25 = (int32_t)((int32_t)t23 - (int32_t)t24);
 
     /* atan2 y to int32 */
-    const int32_t t28 = (int32_t)(inc_shift_round32((int32_t)t14, 1));
+    const int32_t t26 = inc_shift_round32((int32_t)t14, 1);
 
     /* atan2 -> binary angle */
-    const uint16_t t29 = inc_atan2_bam16((int32_t)t28, (int32_t)t27);
+    const uint16_t t27 = inc_atan2_bam16((int32_t)t26, (int32_t)t25);
 
     /* 180 */
-    const uint16_t t30 = (uint16_t)32768u;
+    const uint16_t t28 = (uint16_t)32768u;
 
-    /* node 29: angle to the common binary point */
-    const uint32_t t31 = (uint32_t)((uint32_t)t30 << 0u);
+    /* node 27: angle to the common binary point */
+    const uint32_t t29 = (uint32_t)((uint32_t)t28 << 0u);
 
-    /* node 29: angle to the common binary point */
-    const uint32_t t32 = (uint32_t)((uint32_t)t29 << 0u);
+    /* node 27: angle to the common binary point */
+    const uint32_t t30 = (uint32_t)((uint32_t)t27 << 0u);
 
     /* + (modulo 2^32: wrapped below) */
-    const uint32_t t33 = (uint32_t)((uint32_t)t31 + (uint32_t)t32);
+    const uint32_t t31 = (uint32_t)((uint32_t)t29 + (uint32_t)t30);
 
     /* wrap to [0, 360) */
-    const uint16_t t34 = (uint16_t)(uint32_t)t33;
+    const uint16_t t32 = (uint16_t)(uint32_t)t31;
 
     /* azimuth_deg */
-    out->azimuth_deg = t34;
+    out->azimuth_deg = t32;
 }

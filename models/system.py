@@ -125,6 +125,8 @@ def system(design: Design) -> list[Instance]:
             {f"{a}_cnt": f"raw.{part}_{a}" for a in "xyz"},
             state_ranges=rng,
             phase="still",
+            operating=f"it runs for at most {int(n_max)} samples per batch "
+            "(sampling.calibration_samples; the state ranges assume it)",
         )
 
     out.append(accumulate("accel_offset_accumulate", "accel"))

@@ -12,7 +12,6 @@ from __future__ import annotations
 from pathlib import Path
 
 import casadi as ca
-
 from inclino.models.design import Design
 from inclino.models.system import system
 
