@@ -26,7 +26,7 @@ AVR_MCU ?= atmega1284p
 # Debian packages the firmware levels need (avr-gcc: 16-bit-int proxy build,
 # simavr + libsimavr-dev: run it and drive it from a host program, clang-format:
 # C formatting).
-DEBS = gcc-avr avr-libc simavr libsimavr-dev clang-format
+DEBS = gcc-avr avr-libc simavr libsimavr-dev libelf-dev pkg-config clang-format
 
 .DEFAULT_GOAL := all
 .DELETE_ON_ERROR:

@@ -306,7 +306,8 @@ def _build_server(gen_dir: Path, irs: Sequence[BlockIR], build_dir: Path) -> Pat
     gen_files = sorted([*sources, *gen_dir.glob("*.h")])
     gen_bytes = b"".join(f.name.encode() + b"\0" + f.read_bytes() for f in gen_files)
     template = (inclino.REPO_ROOT / "templates" / TEMPLATE).read_bytes()
-    key = _digest(template, gen_bytes, "\0".join([AVR_CC, *AVR_FLAGS]).encode(),
+    key = _digest(template, Path(__file__).read_bytes(), gen_bytes,
+                  "\0".join([AVR_CC, *AVR_FLAGS]).encode(),
                   repr([Layout.of(0, ir, 1).key() for ir in irs]).encode())
     out = build_dir / f"l3-server-{key}"
     elf = out / "avr_server.elf"

@@ -36,7 +36,7 @@ from inclino.verification.l3 import L3, build_l3, have_l3, missing_tools
 from inclino.verification.levels import run_chain
 
 #: single steps per instance, each its own batch (random params and state)
-SINGLE_STEPS = 250
+SINGLE_STEPS = 1000
 #: whole series: records beyond one batch (so at least two batches)
 SERIES_EXTRA = 150
 #: held-input sequences of stateful instances (accumulators to their range ends)
