@@ -62,7 +62,9 @@ def simulation_ranges(design: Design) -> dict[str, tuple[float, float]]:
         for key, v in run.signals.items():
             if v.size == 0 or key.startswith("raw."):
                 continue
-            lo, hi = float(np.min(v)), float(np.max(v))
+            # 7 significant digits: the manifest must not depend on the last bits
+            # of a libm result
+            lo, hi = (float(f"{float(np.min(v)):.7g}"), float(f"{float(np.max(v)):.7g}"))
             if key in ranges:
                 lo, hi = min(lo, ranges[key][0]), max(hi, ranges[key][1])
             ranges[key] = (lo, hi)
