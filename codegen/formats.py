@@ -222,7 +222,7 @@ def _bounds(ctx: _Ctx, knobs: Knobs, specs: dict[str, Signal], horizon: int) -> 
 def _meets(ctx: _Ctx, bounds: dict[str, float]) -> list[str]:
     bad = []
     for name, err in bounds.items():
-        target = budget(ctx.design, ctx.inst.block.units[name])
+        target = ctx.inst.error_targets.get(name, budget(ctx.design, ctx.inst.block.units[name]))
         if not err <= target:
             bad.append(f"{name}: bound {err:.6g} > target {target:g} {ctx.inst.block.units[name]}")
     return bad

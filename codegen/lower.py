@@ -175,6 +175,21 @@ class Lowerer:
             lo, hi = container_range(fmt.bits, fmt.signed)
         cmin, cmax = container_range(fmt.bits, fmt.signed)
         saturate = sat and (lo < cmin or hi > cmax)
+        if saturate and n < 0 and not v.modular:
+            # a left shift cannot saturate after the fact (the 32-bit work value would
+            # overflow first): clamp the source to what the shift keeps in range
+            k = -n
+            plo, phi = -((-cmin) >> k), cmax >> k  # ceil(cmin / 2^k), floor(cmax / 2^k)
+            var = self.emit(
+                "sat",
+                v.fmt,
+                (v.var or "",),
+                (max(plo, v.raw_lo), min(phi, v.raw_hi)),
+                note=f"saturate before the shift to {fmt.describe()}",
+            )
+            v = replace(v, var=var, raw_lo=max(plo, v.raw_lo), raw_hi=min(phi, v.raw_hi))
+            lo, hi = shift_round(v.raw_lo, n), shift_round(v.raw_hi, n)
+            saturate = False
         if not v.modular and not saturate and not (cmin <= lo and hi <= cmax):
             raise CodegenError(
                 f"instance {self.inst}: {note or 'value'}: raw range [{lo}, {hi}] does not "
@@ -469,8 +484,9 @@ class Lowerer:
         assert ref.fmt is not None
         lo, hi = v.lo - v.err, v.hi + v.err
         e = best_exp(min(lo, 0.0), max(hi, 0.0), ref.fmt.base, 32, True)
-        return self.rescale(v, Fmt(32, True, ref.fmt.base, e), f"node {node.id}: align scales",
-                            key=node.id)
+        return self.rescale(
+            v, Fmt(32, True, ref.fmt.base, e), f"node {node.id}: align scales", key=node.id
+        )
 
     def _align(self, v: Val, e: int, fmt: Fmt, modular: bool, node: Node) -> Val:
         assert v.fmt is not None

@@ -34,7 +34,7 @@ void inc_comp_filter_step(inc_comp_filter_state_t *state, const inc_comp_filter_
     const int32_t t4 = inc_bam32_to_signed((uint32_t)t3);
 
     /* gz_dps */
-    const int16_t t5 = in->gz_dps;
+    const int32_t t5 = in->gz_dps;
 
     /* node 15: align scales */
     const int32_t t6 = inc_mul32x16_rshift_round((int32_t)t4, (int16_t)29632, 15u);
@@ -43,7 +43,7 @@ void inc_comp_filter_step(inc_comp_filter_state_t *state, const inc_comp_filter_
     const int32_t t7 = inc_shift_round32((int32_t)t6, 4);
 
     /* node 15: align binary point */
-    const int32_t t8 = inc_lsl32((int32_t)t5, 15u);
+    const int32_t t8 = inc_shift_round32((int32_t)t5, 1);
 
     /* - */
     const int32_t t9 = (int32_t)((int32_t)t7 - (int32_t)t8);

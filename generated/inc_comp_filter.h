@@ -9,9 +9,9 @@
  * design.toml sets them, else the derived ones; error bounds are against the
  * float model (CasADi, level L0) on the same inputs.
  *
- *   in gz_dps: int16_t, LSB 0.0152671756 deg/s, range [-500.274809, 500.259542]
+ *   in gz_dps: int32_t, LSB 2.32958612e-07 deg/s, range [-500.274809, 500.259542]
  *   in mag_azimuth_deg: uint16_t, LSB 0.00549316406 deg, wraps at 360 deg; binary angle: wraps at 360 deg
- *   out azimuth_deg: uint32_t, LSB 8.38190317e-08 deg, wraps at 360 deg, error <= 0.0121413867 deg; binary angle: wraps at 360 deg
+ *   out azimuth_deg: uint32_t, LSB 8.38190317e-08 deg, wraps at 360 deg, error <= 0.0121421282 deg; binary angle: wraps at 360 deg
  */
 #ifndef INC_COMP_FILTER_H
 #define INC_COMP_FILTER_H
@@ -20,7 +20,7 @@
 
 /* inputs */
 typedef struct {
-    int16_t gz_dps; /* 1 LSB = 0.0152671756 deg/s */
+    int32_t gz_dps; /* 1 LSB = 2.32958612e-07 deg/s */
     uint16_t mag_azimuth_deg; /* binary angle, 1 LSB = 0.00549316406 deg */
 } inc_comp_filter_in_t;
 
@@ -31,7 +31,7 @@ typedef struct {
 
 /* outputs */
 typedef struct {
-    uint32_t azimuth_deg; /* binary angle, 1 LSB = 8.38190317e-08 deg, error <= 0.0121413867 deg */
+    uint32_t azimuth_deg; /* binary angle, 1 LSB = 8.38190317e-08 deg, error <= 0.0121421282 deg */
 } inc_comp_filter_out_t;
 
 /* Sets the state to its initial value: azimuth_deg = 0 deg. */

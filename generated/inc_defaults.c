@@ -6,21 +6,21 @@
 #include "inc_defaults.h"
 
 const inc_accel_offset_apply_params_t INC_ACCEL_OFFSET_APPLY_DEFAULT_PARAMS = {
-    (int16_t)0, /* ax_offset_cnt = 0 */
-    (int16_t)0, /* ay_offset_cnt = 0 */
-    (int16_t)0, /* az_offset_cnt = 0 */
+    INT32_C(0), /* ax_offset_cnt = 0 */
+    INT32_C(0), /* ay_offset_cnt = 0 */
+    INT32_C(0), /* az_offset_cnt = 0 */
 };
 
 const inc_gyro_offset_apply_params_t INC_GYRO_OFFSET_APPLY_DEFAULT_PARAMS = {
-    (int16_t)0, /* gx_offset_cnt = 0 */
-    (int16_t)0, /* gy_offset_cnt = 0 */
-    (int16_t)0, /* gz_offset_cnt = 0 */
+    INT32_C(0), /* gx_offset_cnt = 0 */
+    INT32_C(0), /* gy_offset_cnt = 0 */
+    INT32_C(0), /* gz_offset_cnt = 0 */
 };
 
 const inc_mmc_calibrate_params_t INC_MMC_CALIBRATE_DEFAULT_PARAMS = {
-    (uint16_t)32768u, /* offset_x_cnt = 32768 */
-    (uint16_t)32768u, /* offset_y_cnt = 32768 */
-    (uint16_t)32768u, /* offset_z_cnt = 32768 */
+    UINT32_C(2147483648), /* offset_x_cnt = 32768 */
+    UINT32_C(2147483648), /* offset_y_cnt = 32768 */
+    UINT32_C(2147483648), /* offset_z_cnt = 32768 */
     (uint16_t)8192u, /* scale_x = 1 */
     (uint16_t)8192u, /* scale_y = 1 */
     (uint16_t)8192u, /* scale_z = 1 */

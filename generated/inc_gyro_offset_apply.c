@@ -17,56 +17,80 @@ void inc_gyro_offset_apply_step(const inc_gyro_offset_apply_params_t *params, co
     const int16_t t0 = in->gx_cnt;
 
     /* gx_offset_cnt */
-    const int16_t t1 = params->gx_offset_cnt;
+    const int32_t t1 = params->gx_offset_cnt;
 
     /* node 2: align binary point */
-    const int32_t t2 = inc_lsl32((int32_t)t0, 2u);
+    const int32_t t2 = inc_lsl32((int32_t)t0, 15u);
+
+    /* node 2: align binary point */
+    const int32_t t3 = inc_shift_round32((int32_t)t1, 3);
 
     /* - */
-    const int32_t t3 = (int32_t)((int32_t)t2 - (int32_t)t1);
+    const int32_t t4 = (int32_t)((int32_t)t2 - (int32_t)t3);
 
     /* gy_cnt */
-    const int16_t t4 = in->gy_cnt;
+    const int16_t t5 = in->gy_cnt;
 
     /* gy_offset_cnt */
-    const int16_t t5 = params->gy_offset_cnt;
+    const int32_t t6 = params->gy_offset_cnt;
 
     /* node 5: align binary point */
-    const int32_t t6 = inc_lsl32((int32_t)t4, 2u);
+    const int32_t t7 = inc_lsl32((int32_t)t5, 15u);
+
+    /* node 5: align binary point */
+    const int32_t t8 = inc_shift_round32((int32_t)t6, 3);
 
     /* - */
-    const int32_t t7 = (int32_t)((int32_t)t6 - (int32_t)t5);
+    const int32_t t9 = (int32_t)((int32_t)t7 - (int32_t)t8);
 
     /* gz_cnt */
-    const int16_t t8 = in->gz_cnt;
+    const int16_t t10 = in->gz_cnt;
 
     /* gz_offset_cnt */
-    const int16_t t9 = params->gz_offset_cnt;
+    const int32_t t11 = params->gz_offset_cnt;
 
     /* node 8: align binary point */
-    const int32_t t10 = inc_lsl32((int32_t)t8, 2u);
+    const int32_t t12 = inc_lsl32((int32_t)t10, 15u);
+
+    /* node 8: align binary point */
+    const int32_t t13 = inc_shift_round32((int32_t)t11, 3);
 
     /* - */
-    const int32_t t11 = (int32_t)((int32_t)t10 - (int32_t)t9);
+    const int32_t t14 = (int32_t)((int32_t)t12 - (int32_t)t13);
 
-    /* output gx_cal_cnt to int16_t sQ15.0 */
-    const int32_t t12_w = inc_shift_round32((int32_t)t3, 2);
-    const int16_t t12 = (int16_t)(t12_w < INT32_C(-32768) ? INT32_C(-32768) : (t12_w > INT32_C(32767) ? INT32_C(32767) : t12_w));
+    /* saturate before the shift to int32_t sQ15.16 */
+    const int32_t t15 = (int32_t)(t4 < INT32_C(-1073741824) ? INT32_C(-1073741824) : (t4 > INT32_C(1073741823) ? INT32_C(1073741823) : t4));
+
+    /* output gx_cal_cnt to int32_t sQ15.16 */
+    const int32_t t16 = inc_lsl32((int32_t)t15, 1u);
+
+    /* saturate to the design range of gx_cal_cnt */
+    const int32_t t17 = (int32_t)(t16 < INT32_MIN ? INT32_MIN : (t16 > INT32_C(2147418112) ? INT32_C(2147418112) : t16));
 
     /* gx_cal_cnt */
-    out->gx_cal_cnt = t12;
+    out->gx_cal_cnt = t17;
 
-    /* output gy_cal_cnt to int16_t sQ15.0 */
-    const int32_t t13_w = inc_shift_round32((int32_t)t7, 2);
-    const int16_t t13 = (int16_t)(t13_w < INT32_C(-32768) ? INT32_C(-32768) : (t13_w > INT32_C(32767) ? INT32_C(32767) : t13_w));
+    /* saturate before the shift to int32_t sQ15.16 */
+    const int32_t t18 = (int32_t)(t9 < INT32_C(-1073741824) ? INT32_C(-1073741824) : (t9 > INT32_C(1073741823) ? INT32_C(1073741823) : t9));
+
+    /* output gy_cal_cnt to int32_t sQ15.16 */
+    const int32_t t19 = inc_lsl32((int32_t)t18, 1u);
+
+    /* saturate to the design range of gy_cal_cnt */
+    const int32_t t20 = (int32_t)(t19 < INT32_MIN ? INT32_MIN : (t19 > INT32_C(2147418112) ? INT32_C(2147418112) : t19));
 
     /* gy_cal_cnt */
-    out->gy_cal_cnt = t13;
+    out->gy_cal_cnt = t20;
 
-    /* output gz_cal_cnt to int16_t sQ15.0 */
-    const int32_t t14_w = inc_shift_round32((int32_t)t11, 2);
-    const int16_t t14 = (int16_t)(t14_w < INT32_C(-32768) ? INT32_C(-32768) : (t14_w > INT32_C(32767) ? INT32_C(32767) : t14_w));
+    /* saturate before the shift to int32_t sQ15.16 */
+    const int32_t t21 = (int32_t)(t14 < INT32_C(-1073741824) ? INT32_C(-1073741824) : (t14 > INT32_C(1073741823) ? INT32_C(1073741823) : t14));
+
+    /* output gz_cal_cnt to int32_t sQ15.16 */
+    const int32_t t22 = inc_lsl32((int32_t)t21, 1u);
+
+    /* saturate to the design range of gz_cal_cnt */
+    const int32_t t23 = (int32_t)(t22 < INT32_MIN ? INT32_MIN : (t22 > INT32_C(2147418112) ? INT32_C(2147418112) : t22));
 
     /* gz_cal_cnt */
-    out->gz_cal_cnt = t14;
+    out->gz_cal_cnt = t23;
 }

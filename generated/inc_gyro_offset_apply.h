@@ -12,12 +12,12 @@
  *   in gx_cnt: int16_t, LSB 1 count, range [-32768, 32767]
  *   in gy_cnt: int16_t, LSB 1 count, range [-32768, 32767]
  *   in gz_cnt: int16_t, LSB 1 count, range [-32768, 32767]
- *   param gx_offset_cnt: int16_t, LSB 0.25 count, range [-4096, 4096]
- *   param gy_offset_cnt: int16_t, LSB 0.25 count, range [-4096, 4096]
- *   param gz_offset_cnt: int16_t, LSB 0.25 count, range [-4096, 4096]
- *   out gx_cal_cnt: int16_t, LSB 1 count, range [-32768, 32767], error <= 0.5 count; saturated to its design range; derived range [-36864, 36863]
- *   out gy_cal_cnt: int16_t, LSB 1 count, range [-32768, 32767], error <= 0.5 count; saturated to its design range; derived range [-36864, 36863]
- *   out gz_cal_cnt: int16_t, LSB 1 count, range [-32768, 32767], error <= 0.5 count; saturated to its design range; derived range [-36864, 36863]
+ *   param gx_offset_cnt: int32_t, LSB 3.81469727e-06 count, range [-4096, 4096]
+ *   param gy_offset_cnt: int32_t, LSB 3.81469727e-06 count, range [-4096, 4096]
+ *   param gz_offset_cnt: int32_t, LSB 3.81469727e-06 count, range [-4096, 4096]
+ *   out gx_cal_cnt: int32_t, LSB 1.52587891e-05 count, range [-32768, 32767], error <= 1.52587891e-05 count; saturated to its design range; derived range [-36864, 36863]
+ *   out gy_cal_cnt: int32_t, LSB 1.52587891e-05 count, range [-32768, 32767], error <= 1.52587891e-05 count; saturated to its design range; derived range [-36864, 36863]
+ *   out gz_cal_cnt: int32_t, LSB 1.52587891e-05 count, range [-32768, 32767], error <= 1.52587891e-05 count; saturated to its design range; derived range [-36864, 36863]
  */
 #ifndef INC_GYRO_OFFSET_APPLY_H
 #define INC_GYRO_OFFSET_APPLY_H
@@ -33,16 +33,16 @@ typedef struct {
 
 /* parameters (calibration data) */
 typedef struct {
-    int16_t gx_offset_cnt; /* sQ13.2, 1 LSB = 0.25 count */
-    int16_t gy_offset_cnt; /* sQ13.2, 1 LSB = 0.25 count */
-    int16_t gz_offset_cnt; /* sQ13.2, 1 LSB = 0.25 count */
+    int32_t gx_offset_cnt; /* sQ13.18, 1 LSB = 3.81469727e-06 count */
+    int32_t gy_offset_cnt; /* sQ13.18, 1 LSB = 3.81469727e-06 count */
+    int32_t gz_offset_cnt; /* sQ13.18, 1 LSB = 3.81469727e-06 count */
 } inc_gyro_offset_apply_params_t;
 
 /* outputs */
 typedef struct {
-    int16_t gx_cal_cnt; /* sQ15.0, 1 LSB = 1 count, error <= 0.5 count */
-    int16_t gy_cal_cnt; /* sQ15.0, 1 LSB = 1 count, error <= 0.5 count */
-    int16_t gz_cal_cnt; /* sQ15.0, 1 LSB = 1 count, error <= 0.5 count */
+    int32_t gx_cal_cnt; /* sQ15.16, 1 LSB = 1.52587891e-05 count, error <= 1.52587891e-05 count */
+    int32_t gy_cal_cnt; /* sQ15.16, 1 LSB = 1.52587891e-05 count, error <= 1.52587891e-05 count */
+    int32_t gz_cal_cnt; /* sQ15.16, 1 LSB = 1.52587891e-05 count, error <= 1.52587891e-05 count */
 } inc_gyro_offset_apply_out_t;
 
 /*

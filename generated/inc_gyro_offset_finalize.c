@@ -55,33 +55,39 @@ void inc_gyro_offset_finalize_step(const inc_gyro_offset_finalize_in_t *in, inc_
     /* division by a non-constant: a per-batch block (runs once per calibration) */
     const int32_t t12 = inc_div_round32(inc_lsl32((int32_t)t9, 6u), (int32_t)t11);
 
-    /* output gx_offset_cnt to int16_t sQ13.2 */
-    const int32_t t13_w = inc_shift_round32((int32_t)t4, 4);
-    const int16_t t13 = (int16_t)(t13_w < INT32_C(-32768) ? INT32_C(-32768) : (t13_w > INT32_C(32767) ? INT32_C(32767) : t13_w));
+    /* saturate before the shift to int32_t sQ13.18 */
+    const int32_t t13 = (int32_t)(t4 < INT32_C(-524288) ? INT32_C(-524288) : (t4 > INT32_C(524287) ? INT32_C(524287) : t4));
+
+    /* output gx_offset_cnt to int32_t sQ13.18 */
+    const int32_t t14 = inc_lsl32((int32_t)t13, 12u);
 
     /* saturate to the design range of gx_offset_cnt */
-    const int16_t t14 = (int16_t)(t13 < (int16_t)-16384 ? (int16_t)-16384 : (t13 > (int16_t)16384 ? (int16_t)16384 : t13));
+    const int32_t t15 = (int32_t)(t14 < INT32_C(-1073741824) ? INT32_C(-1073741824) : (t14 > INT32_C(1073741824) ? INT32_C(1073741824) : t14));
 
     /* gx_offset_cnt */
-    out->gx_offset_cnt = t14;
+    out->gx_offset_cnt = t15;
 
-    /* output gy_offset_cnt to int16_t sQ13.2 */
-    const int32_t t15_w = inc_shift_round32((int32_t)t8, 4);
-    const int16_t t15 = (int16_t)(t15_w < INT32_C(-32768) ? INT32_C(-32768) : (t15_w > INT32_C(32767) ? INT32_C(32767) : t15_w));
+    /* saturate before the shift to int32_t sQ13.18 */
+    const int32_t t16 = (int32_t)(t8 < INT32_C(-524288) ? INT32_C(-524288) : (t8 > INT32_C(524287) ? INT32_C(524287) : t8));
+
+    /* output gy_offset_cnt to int32_t sQ13.18 */
+    const int32_t t17 = inc_lsl32((int32_t)t16, 12u);
 
     /* saturate to the design range of gy_offset_cnt */
-    const int16_t t16 = (int16_t)(t15 < (int16_t)-16384 ? (int16_t)-16384 : (t15 > (int16_t)16384 ? (int16_t)16384 : t15));
+    const int32_t t18 = (int32_t)(t17 < INT32_C(-1073741824) ? INT32_C(-1073741824) : (t17 > INT32_C(1073741824) ? INT32_C(1073741824) : t17));
 
     /* gy_offset_cnt */
-    out->gy_offset_cnt = t16;
+    out->gy_offset_cnt = t18;
 
-    /* output gz_offset_cnt to int16_t sQ13.2 */
-    const int32_t t17_w = inc_shift_round32((int32_t)t12, 4);
-    const int16_t t17 = (int16_t)(t17_w < INT32_C(-32768) ? INT32_C(-32768) : (t17_w > INT32_C(32767) ? INT32_C(32767) : t17_w));
+    /* saturate before the shift to int32_t sQ13.18 */
+    const int32_t t19 = (int32_t)(t12 < INT32_C(-524288) ? INT32_C(-524288) : (t12 > INT32_C(524287) ? INT32_C(524287) : t12));
+
+    /* output gz_offset_cnt to int32_t sQ13.18 */
+    const int32_t t20 = inc_lsl32((int32_t)t19, 12u);
 
     /* saturate to the design range of gz_offset_cnt */
-    const int16_t t18 = (int16_t)(t17 < (int16_t)-16384 ? (int16_t)-16384 : (t17 > (int16_t)16384 ? (int16_t)16384 : t17));
+    const int32_t t21 = (int32_t)(t20 < INT32_C(-1073741824) ? INT32_C(-1073741824) : (t20 > INT32_C(1073741824) ? INT32_C(1073741824) : t20));
 
     /* gz_offset_cnt */
-    out->gz_offset_cnt = t18;
+    out->gz_offset_cnt = t21;
 }

@@ -13,9 +13,9 @@
  *   in sum_y_cnt: int32_t, LSB 1 count, range [-16384000, 16383500]
  *   in sum_z_cnt: int32_t, LSB 1 count, range [-16384000, 16383500]
  *   in n: uint16_t, LSB 1 1, range [0, 500]
- *   out gx_offset_cnt: int16_t, LSB 0.25 count, range [-4096, 4096], error <= 0.1328125 count; saturated to its design range; derived range [-16384000, 16383500]
- *   out gy_offset_cnt: int16_t, LSB 0.25 count, range [-4096, 4096], error <= 0.1328125 count; saturated to its design range; derived range [-16384000, 16383500]
- *   out gz_offset_cnt: int16_t, LSB 0.25 count, range [-4096, 4096], error <= 0.1328125 count; saturated to its design range; derived range [-16384000, 16383500]
+ *   out gx_offset_cnt: int32_t, LSB 3.81469727e-06 count, range [-4096, 4096], error <= 0.0078125 count; saturated to its design range; derived range [-16384000, 16383500]
+ *   out gy_offset_cnt: int32_t, LSB 3.81469727e-06 count, range [-4096, 4096], error <= 0.0078125 count; saturated to its design range; derived range [-16384000, 16383500]
+ *   out gz_offset_cnt: int32_t, LSB 3.81469727e-06 count, range [-4096, 4096], error <= 0.0078125 count; saturated to its design range; derived range [-16384000, 16383500]
  */
 #ifndef INC_GYRO_OFFSET_FINALIZE_H
 #define INC_GYRO_OFFSET_FINALIZE_H
@@ -32,9 +32,9 @@ typedef struct {
 
 /* outputs */
 typedef struct {
-    int16_t gx_offset_cnt; /* sQ13.2, 1 LSB = 0.25 count, error <= 0.1328125 count */
-    int16_t gy_offset_cnt; /* sQ13.2, 1 LSB = 0.25 count, error <= 0.1328125 count */
-    int16_t gz_offset_cnt; /* sQ13.2, 1 LSB = 0.25 count, error <= 0.1328125 count */
+    int32_t gx_offset_cnt; /* sQ13.18, 1 LSB = 3.81469727e-06 count, error <= 0.0078125 count */
+    int32_t gy_offset_cnt; /* sQ13.18, 1 LSB = 3.81469727e-06 count, error <= 0.0078125 count */
+    int32_t gz_offset_cnt; /* sQ13.18, 1 LSB = 3.81469727e-06 count, error <= 0.0078125 count */
 } inc_gyro_offset_finalize_out_t;
 
 /*

@@ -9,7 +9,7 @@
  * design.toml sets them, else the derived ones; error bounds are against the
  * float model (CasADi, level L0) on the same inputs.
  *
- *   in gz_dps: int16_t, LSB 0.0152671756 deg/s, range [-500.274809, 500.259542]
+ *   in gz_dps: int32_t, LSB 2.32958612e-07 deg/s, range [-500.274809, 500.259542]
  *   out azimuth_deg: uint32_t, LSB 8.38190317e-08 deg, wraps at 360 deg, error <= 0.00260798066 deg; binary angle: wraps at 360 deg
  */
 #ifndef INC_GYRO_RECT_H
@@ -19,7 +19,7 @@
 
 /* inputs */
 typedef struct {
-    int16_t gz_dps; /* 1 LSB = 0.0152671756 deg/s */
+    int32_t gz_dps; /* 1 LSB = 2.32958612e-07 deg/s */
 } inc_gyro_rect_in_t;
 
 /* state, kept between steps */

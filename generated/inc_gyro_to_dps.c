@@ -14,13 +14,13 @@
 void inc_gyro_to_dps_step(const inc_gyro_to_dps_in_t *in, inc_gyro_to_dps_out_t *out)
 {
     /* gx_cnt */
-    const int16_t t0 = in->gx_cnt;
+    const int32_t t0 = in->gx_cnt;
 
     /* gy_cnt */
-    const int16_t t1 = in->gy_cnt;
+    const int32_t t1 = in->gy_cnt;
 
     /* gz_cnt */
-    const int16_t t2 = in->gz_cnt;
+    const int32_t t2 = in->gz_cnt;
 
     /* gx_dps */
     out->gx_dps = t0;

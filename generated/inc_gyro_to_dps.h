@@ -9,12 +9,12 @@
  * design.toml sets them, else the derived ones; error bounds are against the
  * float model (CasADi, level L0) on the same inputs.
  *
- *   in gx_cnt: int16_t, LSB 1 count, range [-32768, 32767]
- *   in gy_cnt: int16_t, LSB 1 count, range [-32768, 32767]
- *   in gz_cnt: int16_t, LSB 1 count, range [-32768, 32767]
- *   out gx_dps: int16_t, LSB 0.0152671756 dps, range [-500.274809, 500.259542], error <= 0 dps
- *   out gy_dps: int16_t, LSB 0.0152671756 dps, range [-500.274809, 500.259542], error <= 0 dps
- *   out gz_dps: int16_t, LSB 0.0152671756 dps, range [-500.274809, 500.259542], error <= 0 dps
+ *   in gx_cnt: int32_t, LSB 1.52587891e-05 count, range [-32768, 32767]
+ *   in gy_cnt: int32_t, LSB 1.52587891e-05 count, range [-32768, 32767]
+ *   in gz_cnt: int32_t, LSB 1.52587891e-05 count, range [-32768, 32767]
+ *   out gx_dps: int32_t, LSB 2.32958612e-07 dps, range [-500.274809, 500.259542], error <= 0 dps
+ *   out gy_dps: int32_t, LSB 2.32958612e-07 dps, range [-500.274809, 500.259542], error <= 0 dps
+ *   out gz_dps: int32_t, LSB 2.32958612e-07 dps, range [-500.274809, 500.259542], error <= 0 dps
  */
 #ifndef INC_GYRO_TO_DPS_H
 #define INC_GYRO_TO_DPS_H
@@ -23,16 +23,16 @@
 
 /* inputs */
 typedef struct {
-    int16_t gx_cnt; /* sQ15.0, 1 LSB = 1 count */
-    int16_t gy_cnt; /* sQ15.0, 1 LSB = 1 count */
-    int16_t gz_cnt; /* sQ15.0, 1 LSB = 1 count */
+    int32_t gx_cnt; /* sQ15.16, 1 LSB = 1.52587891e-05 count */
+    int32_t gy_cnt; /* sQ15.16, 1 LSB = 1.52587891e-05 count */
+    int32_t gz_cnt; /* sQ15.16, 1 LSB = 1.52587891e-05 count */
 } inc_gyro_to_dps_in_t;
 
 /* outputs */
 typedef struct {
-    int16_t gx_dps; /* 1 LSB = 0.0152671756 dps */
-    int16_t gy_dps; /* 1 LSB = 0.0152671756 dps */
-    int16_t gz_dps; /* 1 LSB = 0.0152671756 dps */
+    int32_t gx_dps; /* 1 LSB = 2.32958612e-07 dps */
+    int32_t gy_dps; /* 1 LSB = 2.32958612e-07 dps */
+    int32_t gz_dps; /* 1 LSB = 2.32958612e-07 dps */
 } inc_gyro_to_dps_out_t;
 
 /*

@@ -13,7 +13,7 @@
 void inc_gyro_trap_init(inc_gyro_trap_state_t *state)
 {
     state->azimuth_deg = UINT32_C(0); /* 0 deg */
-    state->gz_hold_dps = (int16_t)0; /* 0 deg/s */
+    state->gz_hold_dps = INT32_C(0); /* 0 deg/s */
 }
 
 /* Model block `gyro_trap` (2.8) (2.10): gyro azimuth by trapezoid integration, dt = 0.01 s. */
@@ -23,28 +23,34 @@ void inc_gyro_trap_step(inc_gyro_trap_state_t *state, const inc_gyro_trap_in_t *
     const uint32_t t0 = state->azimuth_deg;
 
     /* gz_hold_dps_prev */
-    const int16_t t1 = state->gz_hold_dps;
+    const int32_t t1 = state->gz_hold_dps;
 
     /* gz_dps */
-    const int16_t t2 = in->gz_dps;
+    const int32_t t2 = in->gz_dps;
+
+    /* node 4: align binary point */
+    const int32_t t3 = inc_shift_round32((int32_t)t1, 1);
+
+    /* node 4: align binary point */
+    const int32_t t4 = inc_shift_round32((int32_t)t2, 1);
 
     /* + */
-    const int32_t t3 = (int32_t)((int32_t)t1 + (int32_t)t2);
+    const int32_t t5 = (int32_t)((int32_t)t3 + (int32_t)t4);
 
     /* node 6: align scales */
-    const int32_t t4 = inc_mul32x32_rshift_round((int32_t)t3, INT32_C(1909923506), 16u);
+    const int32_t t6 = inc_mul32x32_rshift_round((int32_t)t5, INT32_C(1909923506), 31u);
 
     /* node 6: to the common binary point */
-    const int32_t t5 = inc_shift_round32((int32_t)t4, 5);
+    const int32_t t7 = inc_shift_round32((int32_t)t6, 5);
 
     /* - (modulo 2^32: wrapped below) */
-    const uint32_t t6 = (uint32_t)((uint32_t)t0 - (uint32_t)t5);
+    const uint32_t t8 = (uint32_t)((uint32_t)t0 - (uint32_t)t7);
 
     /* wrap to [0, 360) */
-    const uint32_t t7 = t6;
+    const uint32_t t9 = t8;
 
     /* azimuth_deg */
-    out->azimuth_deg = t7;
+    out->azimuth_deg = t9;
 
     /* gz_hold_dps */
     out->gz_hold_dps = t2;

@@ -9,9 +9,9 @@
  * design.toml sets them, else the derived ones; error bounds are against the
  * float model (CasADi, level L0) on the same inputs.
  *
- *   in gz_dps: int16_t, LSB 0.0152671756 deg/s, range [-500.274809, 500.259542]
- *   out azimuth_deg: uint32_t, LSB 8.38190317e-08 deg, wraps at 360 deg, error <= 0.00260798066 deg; binary angle: wraps at 360 deg
- *   out gz_hold_dps: int16_t, LSB 0.0152671756 deg/s, range [-500.274809, 500.259542], error <= 0 deg/s
+ *   in gz_dps: int32_t, LSB 2.32958612e-07 deg/s, range [-500.274809, 500.259542]
+ *   out azimuth_deg: uint32_t, LSB 8.38190317e-08 deg, wraps at 360 deg, error <= 0.00274775582 deg; binary angle: wraps at 360 deg
+ *   out gz_hold_dps: int32_t, LSB 2.32958612e-07 deg/s, range [-500.274809, 500.259542], error <= 0 deg/s
  */
 #ifndef INC_GYRO_TRAP_H
 #define INC_GYRO_TRAP_H
@@ -20,19 +20,19 @@
 
 /* inputs */
 typedef struct {
-    int16_t gz_dps; /* 1 LSB = 0.0152671756 deg/s */
+    int32_t gz_dps; /* 1 LSB = 2.32958612e-07 deg/s */
 } inc_gyro_trap_in_t;
 
 /* state, kept between steps */
 typedef struct {
     uint32_t azimuth_deg; /* binary angle, 1 LSB = 8.38190317e-08 deg */
-    int16_t gz_hold_dps; /* 1 LSB = 0.0152671756 deg/s */
+    int32_t gz_hold_dps; /* 1 LSB = 2.32958612e-07 deg/s */
 } inc_gyro_trap_state_t;
 
 /* outputs */
 typedef struct {
-    uint32_t azimuth_deg; /* binary angle, 1 LSB = 8.38190317e-08 deg, error <= 0.00260798066 deg */
-    int16_t gz_hold_dps; /* 1 LSB = 0.0152671756 deg/s */
+    uint32_t azimuth_deg; /* binary angle, 1 LSB = 8.38190317e-08 deg, error <= 0.00274775582 deg */
+    int32_t gz_hold_dps; /* 1 LSB = 2.32958612e-07 deg/s */
 } inc_gyro_trap_out_t;
 
 /* Sets the state to its initial value: azimuth_deg = 0 deg, gz_hold_dps = 0 deg/s. */

@@ -17,74 +17,92 @@ void inc_mmc_calibrate_step(const inc_mmc_calibrate_params_t *params, const inc_
     const uint16_t t0 = in->mx_cnt;
 
     /* offset_x_cnt */
-    const uint16_t t1 = params->offset_x_cnt;
+    const uint32_t t1 = params->offset_x_cnt;
+
+    /* node 2: align binary point */
+    const int32_t t2 = inc_lsl32((int32_t)t0, 15u);
+
+    /* node 2: align binary point */
+    const int32_t t3 = (int32_t)((((uint32_t)t1 >> 0u) + 1u) >> 1);
 
     /* - */
-    const int32_t t2 = (int32_t)((int32_t)t0 - (int32_t)t1);
+    const int32_t t4 = (int32_t)((int32_t)t2 - (int32_t)t3);
 
     /* scale_x */
-    const uint16_t t3 = params->scale_x;
+    const uint16_t t5 = params->scale_x;
 
     /* * */
-    const int32_t t4 = inc_mul32x32_rshift_round((int32_t)t2, (int32_t)t3, 0u);
+    const int32_t t6 = inc_mul32x32_rshift_round((int32_t)t4, (int32_t)t5, 15u);
 
     /* my_cnt */
-    const uint16_t t5 = in->my_cnt;
+    const uint16_t t7 = in->my_cnt;
 
     /* offset_y_cnt */
-    const uint16_t t6 = params->offset_y_cnt;
+    const uint32_t t8 = params->offset_y_cnt;
+
+    /* node 7: align binary point */
+    const int32_t t9 = inc_lsl32((int32_t)t7, 15u);
+
+    /* node 7: align binary point */
+    const int32_t t10 = (int32_t)((((uint32_t)t8 >> 0u) + 1u) >> 1);
 
     /* - */
-    const int32_t t7 = (int32_t)((int32_t)t5 - (int32_t)t6);
+    const int32_t t11 = (int32_t)((int32_t)t9 - (int32_t)t10);
 
     /* scale_y */
-    const uint16_t t8 = params->scale_y;
+    const uint16_t t12 = params->scale_y;
 
     /* * */
-    const int32_t t9 = inc_mul32x32_rshift_round((int32_t)t7, (int32_t)t8, 0u);
+    const int32_t t13 = inc_mul32x32_rshift_round((int32_t)t11, (int32_t)t12, 15u);
 
     /* mz_cnt */
-    const uint16_t t10 = in->mz_cnt;
+    const uint16_t t14 = in->mz_cnt;
 
     /* offset_z_cnt */
-    const uint16_t t11 = params->offset_z_cnt;
+    const uint32_t t15 = params->offset_z_cnt;
+
+    /* node 12: align binary point */
+    const int32_t t16 = inc_lsl32((int32_t)t14, 15u);
+
+    /* node 12: align binary point */
+    const int32_t t17 = (int32_t)((((uint32_t)t15 >> 0u) + 1u) >> 1);
 
     /* - */
-    const int32_t t12 = (int32_t)((int32_t)t10 - (int32_t)t11);
+    const int32_t t18 = (int32_t)((int32_t)t16 - (int32_t)t17);
 
     /* scale_z */
-    const uint16_t t13 = params->scale_z;
+    const uint16_t t19 = params->scale_z;
 
     /* * */
-    const int32_t t14 = inc_mul32x32_rshift_round((int32_t)t12, (int32_t)t13, 0u);
+    const int32_t t20 = inc_mul32x32_rshift_round((int32_t)t18, (int32_t)t19, 15u);
 
     /* output mx_cal_cnt to int16_t sQ13.2 */
-    const int32_t t15_w = inc_shift_round32((int32_t)t4, 11);
-    const int16_t t15 = (int16_t)(t15_w < INT32_C(-32768) ? INT32_C(-32768) : (t15_w > INT32_C(32767) ? INT32_C(32767) : t15_w));
+    const int32_t t21_w = inc_shift_round32((int32_t)t6, 11);
+    const int16_t t21 = (int16_t)(t21_w < INT32_C(-32768) ? INT32_C(-32768) : (t21_w > INT32_C(32767) ? INT32_C(32767) : t21_w));
 
     /* saturate to the design range of mx_cal_cnt */
-    const int16_t t16 = (int16_t)(t15 < (int16_t)-16384 ? (int16_t)-16384 : (t15 > (int16_t)16384 ? (int16_t)16384 : t15));
+    const int16_t t22 = (int16_t)(t21 < (int16_t)-16384 ? (int16_t)-16384 : (t21 > (int16_t)16384 ? (int16_t)16384 : t21));
 
     /* mx_cal_cnt */
-    out->mx_cal_cnt = t16;
+    out->mx_cal_cnt = t22;
 
     /* output my_cal_cnt to int16_t sQ13.2 */
-    const int32_t t17_w = inc_shift_round32((int32_t)t9, 11);
-    const int16_t t17 = (int16_t)(t17_w < INT32_C(-32768) ? INT32_C(-32768) : (t17_w > INT32_C(32767) ? INT32_C(32767) : t17_w));
+    const int32_t t23_w = inc_shift_round32((int32_t)t13, 11);
+    const int16_t t23 = (int16_t)(t23_w < INT32_C(-32768) ? INT32_C(-32768) : (t23_w > INT32_C(32767) ? INT32_C(32767) : t23_w));
 
     /* saturate to the design range of my_cal_cnt */
-    const int16_t t18 = (int16_t)(t17 < (int16_t)-16384 ? (int16_t)-16384 : (t17 > (int16_t)16384 ? (int16_t)16384 : t17));
+    const int16_t t24 = (int16_t)(t23 < (int16_t)-16384 ? (int16_t)-16384 : (t23 > (int16_t)16384 ? (int16_t)16384 : t23));
 
     /* my_cal_cnt */
-    out->my_cal_cnt = t18;
+    out->my_cal_cnt = t24;
 
     /* output mz_cal_cnt to int16_t sQ13.2 */
-    const int32_t t19_w = inc_shift_round32((int32_t)t14, 11);
-    const int16_t t19 = (int16_t)(t19_w < INT32_C(-32768) ? INT32_C(-32768) : (t19_w > INT32_C(32767) ? INT32_C(32767) : t19_w));
+    const int32_t t25_w = inc_shift_round32((int32_t)t20, 11);
+    const int16_t t25 = (int16_t)(t25_w < INT32_C(-32768) ? INT32_C(-32768) : (t25_w > INT32_C(32767) ? INT32_C(32767) : t25_w));
 
     /* saturate to the design range of mz_cal_cnt */
-    const int16_t t20 = (int16_t)(t19 < (int16_t)-16384 ? (int16_t)-16384 : (t19 > (int16_t)16384 ? (int16_t)16384 : t19));
+    const int16_t t26 = (int16_t)(t25 < (int16_t)-16384 ? (int16_t)-16384 : (t25 > (int16_t)16384 ? (int16_t)16384 : t25));
 
     /* mz_cal_cnt */
-    out->mz_cal_cnt = t20;
+    out->mz_cal_cnt = t26;
 }

@@ -12,15 +12,15 @@
  *   in mx_cnt: uint16_t, LSB 1 count, range [0, 65535]
  *   in my_cnt: uint16_t, LSB 1 count, range [0, 65535]
  *   in mz_cnt: uint16_t, LSB 1 count, range [0, 65535]
- *   param offset_x_cnt: uint16_t, LSB 1 count, range [0, 65535]
- *   param offset_y_cnt: uint16_t, LSB 1 count, range [0, 65535]
- *   param offset_z_cnt: uint16_t, LSB 1 count, range [0, 65535]
+ *   param offset_x_cnt: uint32_t, LSB 1.52587891e-05 count, range [0, 65535]
+ *   param offset_y_cnt: uint32_t, LSB 1.52587891e-05 count, range [0, 65535]
+ *   param offset_z_cnt: uint32_t, LSB 1.52587891e-05 count, range [0, 65535]
  *   param scale_x: uint16_t, LSB 0.000122070312 1, range [0.25, 4]
  *   param scale_y: uint16_t, LSB 0.000122070312 1, range [0.25, 4]
  *   param scale_z: uint16_t, LSB 0.000122070312 1, range [0.25, 4]; default 1
- *   out mx_cal_cnt: int16_t, LSB 0.25 count, range [-4096, 4096], error <= 0.125 count; saturated to its design range; derived range [-262140, 262140]
- *   out my_cal_cnt: int16_t, LSB 0.25 count, range [-4096, 4096], error <= 0.125 count; saturated to its design range; derived range [-262140, 262140]
- *   out mz_cal_cnt: int16_t, LSB 0.25 count, range [-4096, 4096], error <= 0.125 count; saturated to its design range; derived range [-262140, 262140]
+ *   out mx_cal_cnt: int16_t, LSB 0.25 count, range [-4096, 4096], error <= 0.12512207 count; saturated to its design range; derived range [-262140, 262140]
+ *   out my_cal_cnt: int16_t, LSB 0.25 count, range [-4096, 4096], error <= 0.12512207 count; saturated to its design range; derived range [-262140, 262140]
+ *   out mz_cal_cnt: int16_t, LSB 0.25 count, range [-4096, 4096], error <= 0.12512207 count; saturated to its design range; derived range [-262140, 262140]
  */
 #ifndef INC_MMC_CALIBRATE_H
 #define INC_MMC_CALIBRATE_H
@@ -36,9 +36,9 @@ typedef struct {
 
 /* parameters (calibration data) */
 typedef struct {
-    uint16_t offset_x_cnt; /* uQ16.0, 1 LSB = 1 count */
-    uint16_t offset_y_cnt; /* uQ16.0, 1 LSB = 1 count */
-    uint16_t offset_z_cnt; /* uQ16.0, 1 LSB = 1 count */
+    uint32_t offset_x_cnt; /* uQ16.16, 1 LSB = 1.52587891e-05 count */
+    uint32_t offset_y_cnt; /* uQ16.16, 1 LSB = 1.52587891e-05 count */
+    uint32_t offset_z_cnt; /* uQ16.16, 1 LSB = 1.52587891e-05 count */
     uint16_t scale_x; /* uQ3.13, 1 LSB = 0.000122070312 */
     uint16_t scale_y; /* uQ3.13, 1 LSB = 0.000122070312 */
     uint16_t scale_z; /* uQ3.13, 1 LSB = 0.000122070312 */
@@ -46,9 +46,9 @@ typedef struct {
 
 /* outputs */
 typedef struct {
-    int16_t mx_cal_cnt; /* sQ13.2, 1 LSB = 0.25 count, error <= 0.125 count */
-    int16_t my_cal_cnt; /* sQ13.2, 1 LSB = 0.25 count, error <= 0.125 count */
-    int16_t mz_cal_cnt; /* sQ13.2, 1 LSB = 0.25 count, error <= 0.125 count */
+    int16_t mx_cal_cnt; /* sQ13.2, 1 LSB = 0.25 count, error <= 0.12512207 count */
+    int16_t my_cal_cnt; /* sQ13.2, 1 LSB = 0.25 count, error <= 0.12512207 count */
+    int16_t mz_cal_cnt; /* sQ13.2, 1 LSB = 0.25 count, error <= 0.12512207 count */
 } inc_mmc_calibrate_out_t;
 
 /*

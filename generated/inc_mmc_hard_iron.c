@@ -40,20 +40,20 @@ void inc_mmc_hard_iron_step(const inc_mmc_hard_iron_in_t *in, inc_mmc_hard_iron_
     /* + */
     const int32_t t8 = (int32_t)((int32_t)t6 + (int32_t)t7);
 
-    /* output offset_x_cnt to uint16_t uQ16.0 */
-    const uint16_t t9 = (uint16_t)(inc_shift_round32((int32_t)t2, 1));
+    /* output offset_x_cnt to uint32_t uQ16.16 */
+    const uint32_t t9 = (uint32_t)t2 << 15u;
 
     /* offset_x_cnt */
     out->offset_x_cnt = t9;
 
-    /* output offset_y_cnt to uint16_t uQ16.0 */
-    const uint16_t t10 = (uint16_t)(inc_shift_round32((int32_t)t5, 1));
+    /* output offset_y_cnt to uint32_t uQ16.16 */
+    const uint32_t t10 = (uint32_t)t5 << 15u;
 
     /* offset_y_cnt */
     out->offset_y_cnt = t10;
 
-    /* output offset_z_cnt to uint16_t uQ16.0 */
-    const uint16_t t11 = (uint16_t)(inc_shift_round32((int32_t)t8, 1));
+    /* output offset_z_cnt to uint32_t uQ16.16 */
+    const uint32_t t11 = (uint32_t)t8 << 15u;
 
     /* offset_z_cnt */
     out->offset_z_cnt = t11;

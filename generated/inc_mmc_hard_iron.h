@@ -15,9 +15,9 @@
  *   in max_x_cnt: uint16_t, LSB 1 count, range [0, 65535]
  *   in max_y_cnt: uint16_t, LSB 1 count, range [0, 65535]
  *   in max_z_cnt: uint16_t, LSB 1 count, range [0, 65535]
- *   out offset_x_cnt: uint16_t, LSB 1 count, range [0, 65535], error <= 0.5 count
- *   out offset_y_cnt: uint16_t, LSB 1 count, range [0, 65535], error <= 0.5 count
- *   out offset_z_cnt: uint16_t, LSB 1 count, range [0, 65535], error <= 0.5 count
+ *   out offset_x_cnt: uint32_t, LSB 1.52587891e-05 count, range [0, 65535], error <= 0 count
+ *   out offset_y_cnt: uint32_t, LSB 1.52587891e-05 count, range [0, 65535], error <= 0 count
+ *   out offset_z_cnt: uint32_t, LSB 1.52587891e-05 count, range [0, 65535], error <= 0 count
  */
 #ifndef INC_MMC_HARD_IRON_H
 #define INC_MMC_HARD_IRON_H
@@ -36,9 +36,9 @@ typedef struct {
 
 /* outputs */
 typedef struct {
-    uint16_t offset_x_cnt; /* uQ16.0, 1 LSB = 1 count, error <= 0.5 count */
-    uint16_t offset_y_cnt; /* uQ16.0, 1 LSB = 1 count, error <= 0.5 count */
-    uint16_t offset_z_cnt; /* uQ16.0, 1 LSB = 1 count, error <= 0.5 count */
+    uint32_t offset_x_cnt; /* uQ16.16, 1 LSB = 1.52587891e-05 count */
+    uint32_t offset_y_cnt; /* uQ16.16, 1 LSB = 1.52587891e-05 count */
+    uint32_t offset_z_cnt; /* uQ16.16, 1 LSB = 1.52587891e-05 count */
 } inc_mmc_hard_iron_out_t;
 
 /*

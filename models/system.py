@@ -72,6 +72,10 @@ class Instance:
             accumulators that feed it).
         initial_from: state output -> "instance.output" whose first value starts the
             state (the gyro azimuths and the filter start at the magnetometer's).
+        error_targets: output -> a tighter error target than design.toml [codegen]
+            gives its unit, where the output's error is systematic downstream (an
+            offset's rounding is a bias the gyro integrates, a hard-iron centre's
+            rounding turns the azimuth).
     """
 
     name: str
@@ -86,6 +90,7 @@ class Instance:
     defaults: dict[str, float] = field(default_factory=dict)
     phase: str = "sample"
     initial_from: dict[str, str] = field(default_factory=dict)
+    error_targets: dict[str, float] = field(default_factory=dict)
 
 
 def raw_sources(design: Design) -> dict[str, Source]:
@@ -134,7 +139,11 @@ def system(design: Design) -> list[Instance]:
     for part, blk in (("accel", "accel_offset_finalize"), ("gyro", "gyro_offset_finalize")):
         src = f"{part}_offset_accumulate"
         ins = {f"sum_{a}_cnt": f"{src}.sum_{a}_cnt" for a in "xyz"} | {"n": f"{src}.n"}
-        out.append(Instance(f"{part}_offset_finalize", b[blk], ins, phase="batch"))
+        # a gyro offset's rounding is a rate bias the integrators accumulate: keep it
+        # under 1/100 count (0.00015 dps at 500 dps full scale)
+        tight = {f"{part[0]}{a}_offset_cnt": 0.01 for a in "xyz"}
+        out.append(Instance(f"{part}_offset_finalize", b[blk], ins, phase="batch",
+                            error_targets=tight))
     out.append(
         Instance(
             "accel_offset_apply",
@@ -149,10 +158,12 @@ def system(design: Design) -> list[Instance]:
             b["gyro_offset_apply"],
             _xyz("g", "raw.gyro_{a}"),
             {f"g{a}_offset_cnt": f"gyro_offset_finalize.g{a}_offset_cnt" for a in "xyz"},
+            error_targets={f"g{a}_cal_cnt": 0.01 for a in "xyz"},  # integrated: a bias
         )
     )
     out.append(
-        Instance("gyro_to_dps", b["gyro_to_dps"], _xyz("g", "gyro_offset_apply.g{a}_cal_cnt"))
+        Instance("gyro_to_dps", b["gyro_to_dps"], _xyz("g", "gyro_offset_apply.g{a}_cal_cnt"),
+                 error_targets={f"g{a}_dps": 1e-4 for a in "xyz"})
     )
     out.append(
         Instance(
@@ -174,7 +185,9 @@ def system(design: Design) -> list[Instance]:
                      phase="cal_turn")
         )
         mm = {f"{k}_{a}_cnt": f"{minmax}.{k}_{a}_cnt" for k in ("min", "max") for a in "xyz"}
-        out.append(Instance(f"{part}_hard_iron", b["mag_hard_iron_finalize"], mm, phase="batch"))
+        # the centre's rounding turns every azimuth: 1/16 count (0.02 deg at 200 counts)
+        out.append(Instance(f"{part}_hard_iron", b["mag_hard_iron_finalize"], mm, phase="batch",
+                            error_targets={f"offset_{a}_cnt": 1 / 16 for a in "xyz"}))
         mm_xy = {k: v for k, v in mm.items() if not k.endswith("z_cnt")}
         out.append(
             Instance(f"{part}_soft_iron", b["mag_soft_iron_finalize_xy"], mm_xy, phase="batch")

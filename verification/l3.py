@@ -329,7 +329,8 @@ def _build_server(gen_dir: Path, irs: Sequence[BlockIR], build_dir: Path) -> Pat
             c = work / f"{name}.c"
             c.write_text(render_server(irs, io_bytes))
             target = work / f"{name}.elf"
-            _run([AVR_CC, *AVR_FLAGS, f"-I{gen_dir}", str(c), *objs, "-o", str(target)],
+            _run([AVR_CC, *AVR_FLAGS, f"-I{gen_dir}", str(c), *objs, "-o", str(target),
+                  f"-Wl,-Map={target.with_suffix('.map')}"],
                  f"avr-gcc build of the L3 server ({name})")
             return target
 
@@ -347,6 +348,7 @@ def _build_server(gen_dir: Path, irs: Sequence[BlockIR], build_dir: Path) -> Pat
         staged.mkdir()
         shutil.copy2(final, staged / "avr_server.elf")
         shutil.copy2(work / "avr_server.c", staged / "avr_server.c")
+        shutil.copy2(work / "avr_server.map", staged / "avr_server.map")
         try:
             staged.rename(out)
         except OSError:
@@ -411,6 +413,23 @@ class Batch:
     state: dict[str, int]
     cycles: NDArray[np.uint32]  # per call
     stack: int  # bytes of stack the server used in the batch (main's frame included)
+    call_site: int = 0  # bytes of stack in use where the step is called (the server's frames)
+
+    @property
+    def call_stack(self) -> int:
+        """Bytes of stack of the step call itself (return address, its frames, its callees)."""
+        return self.stack - self.call_site
+
+
+@dataclass(frozen=True)
+class RawReply:
+    """A batch reply as bytes: what any server speaking the protocol answered."""
+
+    outputs: bytes  # count output records
+    state: bytes  # the final state record
+    cycles: NDArray[np.uint32]  # per call
+    stack: int
+    call_site: int
 
 
 class L3:
@@ -437,6 +456,7 @@ class L3:
         self._layouts = {lay.instance: lay for lay in layouts(irs, self.io_cap)}
         self._cycles: dict[str, list[NDArray[np.uint32]]] = {}
         self._stack: dict[str, int] = {}
+        self._call_stack: dict[str, int] = {}
 
     # -- process --------------------------------------------------------------
 
@@ -519,12 +539,33 @@ class L3:
         if n > lay.n_max:
             raise ValueError(f"{ir.instance}: {n} records, a batch holds {lay.n_max}")
         what = f"{ir.instance} batch of {n}"
-        payload = b"".join([
-            struct.pack("<BBHHHHH", 1, lay.id, n, lay.inputs.itemsize, lay.outputs.itemsize,
-                        lay.params.itemsize, lay.state.itemsize),
+        raw = self.raw_batch(
+            lay.id, n, lay.inputs.itemsize, lay.outputs.itemsize,
             _record(lay.params, params, f"{ir.instance} params", lay.ctypes),
             _record(lay.state, state, f"{ir.instance} state", lay.ctypes),
             _records(lay.inputs, inputs, n, what, lay.ctypes),
+            what,
+        )
+        recs = np.frombuffer(raw.outputs, lay.outputs, count=n)
+        st = np.frombuffer(raw.state, lay.state, count=1) if lay.state.itemsize else None
+        self._cycles.setdefault(ir.instance, []).append(raw.cycles)
+        self._stack[ir.instance] = max(raw.stack, self._stack.get(ir.instance, 0))
+        self._call_stack[ir.instance] = max(raw.stack - raw.call_site,
+                                            self._call_stack.get(ir.instance, 0))
+        outputs = {name: recs[name].astype(np.int64) for name in lay.outputs.names or ()}
+        new_state = ({name: int(st[name][0]) for name in lay.state.names or ()}
+                     if st is not None else {})
+        return Batch(outputs, new_state, raw.cycles, raw.stack, raw.call_site)
+
+    def raw_batch(self, instance_id: int, n: int, in_size: int, out_size: int,
+                  params: bytes, state: bytes, records: bytes, what: str) -> RawReply:
+        """One batch in the host's protocol, records as bytes (any server speaking it)."""
+        if len(records) != n * in_size:
+            raise ValueError(f"{what}: {len(records)} bytes of records, expected {n * in_size}")
+        payload = b"".join([
+            struct.pack("<BBHHHHH", 1, instance_id, n, in_size, out_size, len(params),
+                        len(state)),
+            params, state, records,
         ])
         self._write_frame(payload, what)
         rep = self._read_frame(what)
@@ -535,22 +576,16 @@ class L3:
         if count != n:
             raise L3Error(f"{what}: the host answered for {count} records")
         pos = 4
-        out_bytes = n * lay.outputs.itemsize
-        recs = np.frombuffer(rep, lay.outputs, count=n, offset=pos)
-        pos += out_bytes
-        st = np.frombuffer(rep, lay.state, count=1, offset=pos) if lay.state.itemsize else None
-        pos += lay.state.itemsize
-        calls, _mn, _mx, _sum, stack = struct.unpack_from("<IIIQH", rep, pos)
+        out_bytes = rep[pos:pos + n * out_size]
+        pos += n * out_size
+        st = rep[pos:pos + len(state)]
+        pos += len(state)
+        calls, _mn, _mx, _sum, stack, call_site = struct.unpack_from("<IIIQHH", rep, pos)
         pos += 24
         cycles = np.frombuffer(rep, "<u4", count=calls, offset=pos).astype(np.uint32)
         if calls != n or len(rep) != pos + 4 * calls:
             raise L3Error(f"{what}: malformed reply ({len(rep)} bytes, {calls} calls)")
-        self._cycles.setdefault(ir.instance, []).append(cycles)
-        self._stack[ir.instance] = max(stack, self._stack.get(ir.instance, 0))
-        outputs = {name: recs[name].astype(np.int64) for name in lay.outputs.names or ()}
-        new_state = ({name: int(st[name][0]) for name in lay.state.names or ()}
-                     if st is not None else {})
-        return Batch(outputs, new_state, cycles, stack)
+        return RawReply(bytes(out_bytes), bytes(st), cycles, stack, call_site)
 
     def series(self, ir: BlockIR) -> SeriesFn:
         """The instance's whole-series run (batches of ``n_max``), state threaded."""
@@ -591,6 +626,14 @@ class L3:
             raise L3Error(f"no L3 calls of {name} yet")
         return self._stack[name]
 
+    def call_stack(self, ir: BlockIR | str) -> int:
+        """The most stack (bytes) one step call of the instance used, the server's frames not."""
+        name = ir if isinstance(ir, str) else ir.instance
+        if name not in self._call_stack:
+            raise L3Error(f"no L3 calls of {name} yet")
+        return self._call_stack[name]
+
     def reset_cycles(self) -> None:
         self._cycles.clear()
         self._stack.clear()
+        self._call_stack.clear()

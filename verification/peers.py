@@ -117,6 +117,7 @@ def heading_tilt_from_matrix(rot: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Compass heading of body y and tilt of body z [deg] from R (N, 3, 3) body -> ENU."""
     r = np.asarray(rot, dtype=float)
     heading = np.mod(RAD2DEG * np.arctan2(r[:, 0, 1], r[:, 1, 1]), 360.0)
+    heading[heading >= 360.0] = 0.0  # mod of a tiny negative angle
     tilt = RAD2DEG * np.arccos(np.clip(r[:, 2, 2], -1.0, 1.0))
     return heading, tilt
 
@@ -294,36 +295,51 @@ def _row(run: ScenarioRun, name: str, heading_dev: FloatArray | None, tilt: Floa
     return PeerRow(run.name, name, h, t, hr, hm)
 
 
-def _reason(ours: PeerRow, peer: PeerRow, metric: str, run: ScenarioRun, peer_name: str) -> str:
-    """Why ours is worse on the heading: from where (at rest / turning) the gap is."""
+def _reason(ours: PeerRow, peer: PeerRow, metric: str, run: ScenarioRun, peer_name: str,
+            peer_heading: FloatArray) -> str:
+    """Why ours is worse on the heading, from where (at rest / turning) the gap is."""
     assert ours.heading_rest is not None and ours.heading_moving is not None
     assert peer.heading_rest is not None and peer.heading_moving is not None
     gap_rest = ours.heading_rest.metric(metric) - peer.heading_rest.metric(metric)
     gap_moving = ours.heading_moving.metric(metric) - peer.heading_moving.metric(metric)
     s = run.floats.signals
-    mmc_rest = error_stats(s["azimuth_mmc_deg"], s["truth_azimuth_deg"],
-                           run.mask & (np.abs(run.plant.trace.heading_rate_dps) < REST_RATE_DPS),
-                           True)
+    truth = s["truth_azimuth_deg"]
     if gap_moving >= gap_rest:
-        rect = s["azimuth_gyro_rect_deg"]
-        trap = s["azimuth_gyro_trap_deg"]
+        rect, trap = s["azimuth_gyro_rect_deg"], s["azimuth_gyro_trap_deg"]
         rt = float(np.abs(angle_error(rect, trap))[run.mask].max())
         peak = float(np.abs(run.plant.trace.heading_rate_dps[run.mask]).max())
         return (
             f"the gap is while turning ({metric} {ours.heading_moving.metric(metric):.2f} vs "
             f"{peer.heading_moving.metric(metric):.2f} deg; at rest {gap_rest:+.2f}): our "
             f"first-order filter integrates the gyro by the rectangle rule, which on this "
-            f"test (peak {peak:.0f} dps) runs up to {rt:.2f} deg from the trapezoid; "
-            f"{PEER_LABELS[peer_name]} integrates the quaternion and corrects in 3-D"
+            f"test (peak {peak:.0f} dps) runs up to {rt:.2f} deg from the trapezoid"
         )
+    rest = run.mask & (np.abs(run.plant.trace.heading_rate_dps) < REST_RATE_DPS)
+    last = int(np.flatnonzero(run.mask)[-1])
+    mmc_last = float(angle_error(s["azimuth_mmc_deg"][rest], truth[rest]).mean())
+    ours_last = float(angle_error(s["azimuth_filter_deg"][last], truth[last]))
+    peer_last = float(angle_error(peer_heading[last], truth[last]))
     return (
         f"the gap is at rest ({metric} {ours.heading_rest.metric(metric):.2f} vs "
-        f"{peer.heading_rest.metric(metric):.2f} deg; turning {gap_moving:+.2f}): at rest our "
-        f"filter follows the per-axis-calibrated MMC azimuth (its own {metric} error at rest "
-        f"here {mmc_rest.metric(metric):.2f} deg) and has no gyro-bias estimate; "
-        f"{PEER_LABELS[peer_name]} weighs the same field in 3-D"
-        + (" and estimates the gyro bias (integral gain)" if peer_name == "ahrs_mahony" else "")
+        f"{peer.heading_rest.metric(metric):.2f} deg; turning {gap_moving:+.2f}), where both "
+        f"settle on the same calibrated MMC azimuth (its mean error at rest {mmc_last:+.2f} deg; "
+        f"at the last sample ours {ours_last:+.2f}, {PEER_LABELS[peer_name]} {peer_last:+.2f}): "
+        "the difference is how far each has settled onto the MMC error after the turn, "
+        "not a better heading; the MMC calibration limits both (filter study)"
     )
+
+
+def complementary_wraps(inp: PeerInput) -> NDArray[np.int64]:
+    """Samples where ahrs Complementary's accelerometer/magnetometer angles wrap.
+
+    The library blends roll, pitch and yaw linearly (gyro-propagated angle times
+    gain plus the accel/mag angle times 1 - gain); where the accel/mag roll or yaw
+    jumps by a turn at +-180 deg, the blend is dragged the long way round.
+    """
+    flt = ahrs.filters.Complementary(frequency=1.0 / inp.dt_s)
+    w2 = np.asarray(flt.am_estimation(inp.accel_g * 9.81, inp.mag_ut), dtype=float)
+    jump = np.abs(np.diff(w2[:, [0, 2]], axis=0)).max(axis=1) > math.pi
+    return np.flatnonzero(jump).astype(np.int64) + 1
 
 
 def peer_report(
@@ -338,6 +354,8 @@ def peer_report(
     conv = design.output.azimuth_convention
     rep = PeerReport(conv, design.filter.crossover_hz)
     levels = ("L0", "L1") if all(r.chain is not None for r in runs.values()) else ("L0",)
+    headings: dict[tuple[str, str], FloatArray] = {}
+    tilts: dict[tuple[str, str], FloatArray] = {}
     for name, run in runs.items():
         flat = name in AZIMUTH_TESTS
         for level in levels:
@@ -347,8 +365,22 @@ def peer_report(
         inp = peer_input(design, run.floats, use_mag=flat)
         for peer in peers:
             heading, tilt = heading_tilt_from_matrix(run_peer(peer, inp, design))
-            rep.rows.append(_row(run, peer, compass_to_convention(heading, conv) if flat else None,
-                                 tilt))
+            dev_heading = compass_to_convention(heading, conv)
+            headings[(name, peer)] = dev_heading
+            tilts[(name, peer)] = tilt
+            rep.rows.append(_row(run, peer, dev_heading if flat else None, tilt))
+            if peer == "ahrs_complementary":
+                wraps = complementary_wraps(inp)
+                err = np.abs(angle_error(dev_heading, run.truth("filter")) if flat
+                             else tilt - run.floats.signals["truth_tilt_deg"])
+                first = int(wraps[0]) if wraps.size else inp.n
+                rep.notes.append(
+                    f"ahrs Complementary on {name}: its accel/mag {'yaw' if flat else 'roll'} "
+                    f"wraps at +-180 deg {wraps.size} time(s); its "
+                    f"{'heading' if flat else 'tilt'} error is {err[:first].max():.2f} deg max "
+                    f"before the first wrap, {err[first:].max() if first < inp.n else 0.0:.2f} "
+                    "after (it blends Euler angles linearly, with no wrap)"
+                )
     for name, run in runs.items():
         o = rep.row(name, "ours L0")
         for peer in peers:
@@ -358,21 +390,26 @@ def peer_report(
                     a, b = o.heading.metric(metric), p.heading.metric(metric)
                     if a > b:
                         rep.shortfalls.append(Shortfall(name, "heading", metric, peer, a, b,
-                                                        _reason(o, p, metric, run, peer)))
+                                                        _reason(o, p, metric, run, peer,
+                                                                headings[(name, peer)])))
                 a, b = o.tilt.metric(metric), p.tilt.metric(metric)
                 if a > b:
+                    truth = run.floats.signals["truth_tilt_deg"]
+                    sd_o = float(np.std((run.series("tilt", "L0") - truth)[run.mask]))
+                    sd_p = float(np.std((tilts[(name, peer)] - truth)[run.mask]))
                     rep.shortfalls.append(Shortfall(
                         name, "tilt", metric, peer, a, b,
-                        "ours is the accelerometer alone (2.7), unfiltered: its noise and the "
-                        "uncalibrated accel scale/misalignment enter directly; "
-                        f"{PEER_LABELS[peer]} low-passes the accelerometer through the gyro",
+                        f"the scatter of our tilt error is {sd_o:.3f} deg RMS about its mean vs "
+                        f"{sd_p:.3f}: ours is the accelerometer alone (2.7), unfiltered, so its "
+                        f"noise enters directly; {PEER_LABELS[peer]} smooths it with the gyro",
                     ))
+    gain = complementary_gain(design.filter.crossover_hz, design.sampling.dt_s)
     rep.notes += [
         f"headings in the {conv!r} convention, as ours; peers' heading = body y axis",
         "peers use the MMC with the float model's calibration (hard iron (1.11), per-axis "
         "soft iron (1.19)..(1.22)); on the tilt tests they run without the magnetometer",
-        f"ahrs Complementary gain {complementary_gain(design.filter.crossover_hz, design.sampling.dt_s):.5f}"  # noqa: E501
-        f" = our crossover {design.filter.crossover_hz:g} Hz; Fusion gain 0.5, Mahony k_P 1, k_I 0.3",
+        f"ahrs Complementary gain {gain:.5f} = our crossover {design.filter.crossover_hz:g} Hz; "
+        "Fusion gain 0.5, Mahony k_P 1, k_I 0.3",
     ]
     if ours is not None:
         rep.notes.append(f"our targets: {sum(c.ok for c in ours.targets)} of "

@@ -14,13 +14,17 @@
  *          then params, state and count input records.
  *   reply  (host -> py): u8 status, u8 0, u16 count, count output records, the
  *          final state, u32 calls, u32 min, u32 max, u64 sum (cycles per step call,
- *          the overhead subtracted), u16 stack bytes, u16 0, then calls x u32 (each
- *          call's cycles).
+ *          the overhead subtracted), u16 stack bytes, u16 stack bytes at the calls
+ *          (RAMEND - SP at the deepest START marker), then calls x u32 (each call's
+ *          cycles).
  *
  * Stack: before each batch the free SRAM between the end of .bss and the
  * stack pointer is painted; after it, the deepest byte changed gives the
  * stack the program used (main's frame included). A batch that reaches the
- * end of .bss is reported as a stack overflow.
+ * end of .bss is reported as a stack overflow. The stack pointer is also read
+ * at every START marker: the stack in use at the call site, so the stack of
+ * the call itself (return address, frames of the callee and everything it
+ * calls) is the first figure less the second.
  *
  * The server writes markers to GPIOR0 (START/END around each step call,
  * READY once, DONE after each batch); a write callback on GPIOR0 reads the
@@ -84,6 +88,7 @@ typedef struct {
     uint8_t bad_mark;
     int in_call;
     avr_cycle_count_t t0;
+    uint32_t call_depth;  /* RAMEND - SP at the deepest START of the batch */
     uint32_t overhead;
     int have_overhead;
     uint32_t calls;
@@ -124,6 +129,11 @@ static void on_gpior0(struct avr_t *a, avr_io_addr_t addr, uint8_t v, void *para
         }
         mk.in_call = 1;
         mk.t0 = a->cycle;
+        {
+            const uint32_t sp = (uint32_t)a->data[R_SPL] | ((uint32_t)a->data[R_SPH] << 8);
+            const uint32_t depth = (uint32_t)a->ramend - sp;
+            mk.call_depth = depth > mk.call_depth ? depth : mk.call_depth;
+        }
     } else if (v == MARK_END) {
         uint64_t d;
         if (!mk.in_call) {
@@ -381,6 +391,7 @@ int main(int argc, char **argv)
             memset(&avr->data[paint_lo], PAINT, sp - paint_lo);
         }
         mk.calls = 0u;
+        mk.call_depth = 0u;
         mk.done = 0;
         mk.phase = 2;
         avr->data[base + OFF_GO] = 1u;
@@ -424,7 +435,7 @@ int main(int argc, char **argv)
         put32(rep + r + 8u, mx);
         put64(rep + r + 12u, sum);
         put16(rep + r + 20u, (uint32_t)avr->ramend + 1u - a);
-        put16(rep + r + 22u, 0u);
+        put16(rep + r + 22u, mk.call_depth);
         r += 24u;
         for (i = 0u; i < mk.calls; ++i) {
             put32(rep + r, mk.cycles[i]);
