@@ -235,6 +235,15 @@ def cmd_vectors(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_accuracy(args: argparse.Namespace) -> int:
+    from .verification.accuracy import main_report
+
+    d = _load_design(args.design)
+    _progress(args.quiet)("accuracy: the device's tests through L0 and L1, and the peer filters")
+    print(main_report(d))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="inclino",
@@ -276,6 +285,9 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--l3", choices=("auto", "yes", "no"), default="auto",
                     help="run L3 in simavr: when installed (auto), required, or not")
     sp.add_argument("--build-dir", metavar="DIR", help="keep the builds here")
+    sp.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    sp = add("accuracy", cmd_accuracy,
+             "accuracy against the truth on the device's tests, next to the original and peers")
     sp.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     sp = add("vectors", cmd_vectors, "write the twin's test vectors as a Unity test (C)")
     sp.add_argument("--out", metavar="DIR", required=True, help="output folder")
