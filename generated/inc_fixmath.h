@@ -83,7 +83,7 @@ static inline int32_t inc_rshift_round32(int32_t x, uint8_t n)
     {
         /* signed -> unsigned conversion is defined (modulo 2^32) */
         const uint32_t half_bit = ((uint32_t)x >> (uint8_t)(n - 1u)) & 1u;
-        const int32_t q = inc_asr32(x, n);  /* n = 32: q is 0 or -1 */
+        const int32_t q = inc_asr32(x, n); /* n = 32: q is 0 or -1 */
         return (int32_t)(q + (int32_t)half_bit);
     }
 }
@@ -156,7 +156,7 @@ static inline int32_t inc_mul16x16(int16_t a, int16_t b)
  */
 static inline int16_t inc_bam_diff(uint16_t a, uint16_t b)
 {
-    const uint16_t d = (uint16_t)((uint32_t)a - (uint32_t)b);  /* mod 2^16 */
+    const uint16_t d = (uint16_t)((uint32_t)a - (uint32_t)b); /* mod 2^16 */
     if (d >= 32768u) {
         return (int16_t)((int32_t)d - 65536);
     }
@@ -268,11 +268,11 @@ static inline int32_t inc_sat32_from64(int64_t x)
  */
 static inline int32_t inc_mul32x16_rshift_round(int32_t a, int16_t b, uint8_t n)
 {
-    const int16_t a_hi = (int16_t)inc_asr32(a, 16u);             /* [-2^15, 2^15) */
-    const uint16_t a_lo = (uint16_t)((uint32_t)a & 0xFFFFu);     /* [0, 2^16) */
-    const int32_t p_hi = (int32_t)a_hi * (int32_t)b;             /* |p_hi| <= 2^30 */
-    const int32_t p_lo = (int32_t)a_lo * (int32_t)b;             /* |p_lo| < 2^31 */
-    const int32_t t = p_hi + inc_asr32(p_lo, 16u);               /* |t| <= 2^30 + 2^15 */
+    const int16_t a_hi = (int16_t)inc_asr32(a, 16u); /* [-2^15, 2^15) */
+    const uint16_t a_lo = (uint16_t)((uint32_t)a & 0xFFFFu); /* [0, 2^16) */
+    const int32_t p_hi = (int32_t)a_hi * (int32_t)b; /* |p_hi| <= 2^30 */
+    const int32_t p_lo = (int32_t)a_lo * (int32_t)b; /* |p_lo| < 2^31 */
+    const int32_t t = p_hi + inc_asr32(p_lo, 16u); /* |t| <= 2^30 + 2^15 */
     const uint16_t u = (uint16_t)((uint32_t)p_lo & 0xFFFFu);
 
     if (n == 0u) {

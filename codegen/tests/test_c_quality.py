@@ -41,10 +41,7 @@ SANITIZER_STEPS = 20000
 
 #: runtime files (rendered from templates owned by the helper library) that are
 #: known not to be clang-format clean; the lead tracks these, the test reports them
-KNOWN_FORMAT_ISSUES = {
-    "inc_fixmath.h": "trailing comments after two spaces or hand-aligned "
-    "(inc_rshift_round32, inc_bam_diff, inc_mul32x16_rshift_round); the style is one space",
-}
+KNOWN_FORMAT_ISSUES: dict[str, str] = {}
 
 
 @functools.cache
