@@ -30,8 +30,8 @@ from .ir import BlockIR, Signal
 
 GENERATOR_VERSION = inclino.__version__
 DEFAULT_OUT = inclino.REPO_ROOT / "generated"
-#: files whose content enters the manifest's input hash
-_HASHED = ("models", "codegen", "templates")
+#: folders whose sources enter the manifest's input hash: what generation reads
+_HASHED = ("models", "codegen", "templates/c")
 
 
 @dataclass
