@@ -234,6 +234,12 @@ def block_data(ir: BlockIR, source: str, initial: dict[str, float]) -> dict[str,
             {"name": s.name, "literal": c_literal(raw, s.ctype), "doc": f"{_g(v)} {s.unit}"}
         )
     table = [_signal_row(s) for s in (*ir.inputs, *ir.params, *ir.outputs)]
+    frac_macros = [
+        {"name": f"INC_{ir.instance.upper()}_{role}_{s.name.upper()}_FRAC", "value": -s.fmt.exp}
+        for role, sigs in (("IN", ir.inputs), ("PARAM", ir.params), ("OUT", ir.outputs))
+        for s in sigs
+        if s.fmt.base == 1.0 and not s.modular
+    ]
     step_doc = [
         f"Reads in{', params' if ir.params else ''}"
         f"{', state' if state_fields else ''}; writes out"
@@ -251,6 +257,7 @@ def block_data(ir: BlockIR, source: str, initial: dict[str, float]) -> dict[str,
         "operating": ir.operating,
         "runs": ir.runs,
         "table": table,
+        "frac_macros": frac_macros,
         "structs": structs,
         "has_state": bool(state_fields),
         "init": init,

@@ -1,9 +1,10 @@
 """Fixed-point non-linear kernels: tables, error bounds, bit-exact twins, rendering.
 
 The C kernels live in ``templates/c/inc_kernels.{h,c}.j2``; this module
-computes the data they are rendered with (the CORDIC arctangent table, the
-iteration count, the stated error bounds), holds a bit-exact Python twin of
-each kernel, and renders the runtime (``inc_fixmath.h`` and the kernels).
+computes the data they are rendered with (the arctangent's reciprocal tables
+and polynomial coefficients, the stated error bounds), holds a bit-exact
+Python twin of each kernel, and renders the runtime (``inc_fixmath.h`` and the
+kernels).
 
 Kernels (ARCHITECTURE.md, "Fixed-point rules": owned by the codegen, each
 with a stated error bound and a bit-exact twin):
@@ -11,12 +12,15 @@ with a stated error bound and a bit-exact twin):
 ``atan2_bam32(y, x)`` / ``atan2_bam16(y, x)``
     Four-quadrant arctangent of two int32 as a binary angle (0 on +x,
     counter-clockwise). Octant reduction on unsigned magnitudes, exact
-    normalisation of the larger magnitude into [2^30, 2^31), then
-    :data:`ATAN2_ITERATIONS` CORDIC vectoring iterations (shift-add, no
-    multiply, no division) accumulating the table of atan(2^-i), i >= 1,
-    in BAM32 units. BAM16 is the BAM32 result rounded to nearest.
-    Error bounds: :data:`ATAN2_BAM32_ERROR_BOUND_DEG`,
-    :data:`ATAN2_BAM16_ERROR_BOUND_DEG` (against the exact angle).
+    normalisation of the larger magnitude into [2^31, 2^32), the ratio of the
+    top 16 bits of both through a division-free reciprocal (table + one
+    Newton-Raphson step), then a degree-5 polynomial in the squared ratio
+    (16 x 16 multiplications only: no division, no loop, no variable shift,
+    which the AVR proxy lacks a barrel shifter for). BAM16 is the BAM32 result
+    rounded to nearest. Error bounds: :data:`ATAN2_BAM32_ERROR_BOUND_DEG`,
+    :data:`ATAN2_BAM16_ERROR_BOUND_DEG` (against the exact angle), proven by
+    :func:`atan2_bam32_error_bound_deg` from exhaustive measurements of the
+    polynomial (every ratio) and the reciprocal (every divisor).
 ``isqrt32(x)`` / ``isqrt32_round(x)``
     floor(sqrt(x)) and nearest(sqrt(x)) of a uint32, bitwise shift-subtract
     (exact; the rounded one saturates at 65535 for x >= 4294901761 where
@@ -32,6 +36,7 @@ from fractions import Fraction
 from typing import Any
 
 import jinja2
+import numpy as np
 
 import inclino
 
@@ -52,112 +57,223 @@ BAM32_LSB_DEG = 360.0 / BAM32_TURN
 #: one BAM16 step in degrees (360 / 2^16)
 BAM16_LSB_DEG = 360.0 / 65536.0
 
-#: design target for the BAM32 arctangent, deg: the iteration count is the
-#: smallest whose proven bound meets it (BAM16 then carries ~0.5 LSB16 only)
-ATAN2_BAM32_TARGET_DEG = 1e-5
 #: requirement on both arctangent kernels, deg, over every int32 input pair
 ATAN2_REQUIRED_DEG = 0.01
 
-#: the larger magnitude is normalised into [2^NORM_BITS, 2^(NORM_BITS+1))
-_NORM_BITS = 30
-#: fixed-point scale of the table computation (bits)
-_TABLE_PREC_BITS = 160
-
-
 # ---------------------------------------------------------------------------
-# Arctangent table, computed in exact integer arithmetic (no float rounding)
+# The arctangent: octant reduction, a division-free ratio, a polynomial
 # ---------------------------------------------------------------------------
+#
+# For 0 < b < a <= 2^31 (the octant of (a, b) after the reduction on
+# magnitudes) the core computes atan(b / a) as BAM32 in four exact-integer
+# steps, mirrored by the C of templates/c/inc_kernels.c.j2:
+#
+# 1. normalise: a, b shifted left together until a is in [2^31, 2^32) (exact);
+#    A = a >> 16 in [2^15, 2^16), B = b >> 16 in [0, A] (the top 16 bits).
+# 2. reciprocal: R ~ 2^32 / (2A + 1), i.e. 2^31 / (A + 1/2): the centre of the
+#    interval a / 2^16 lies in. A minimax line per segment of 1024 values of A
+#    (two tables of 32 uint16), then one Newton-Raphson step
+#    R <- R + R (2^32 - (2A + 1) R) / 2^32 in 16 x 16 products.
+# 3. ratio: t = (B + 1/2) / (A + 1/2) = (2B + 1) R / 2^32, rounded to Q16
+#    (T = round((B R + R / 2) / 2^15), at most 65535).
+# 4. polynomial: atan(t) / (2 pi) * 2^32 = T 2^13 + T G(u), u = t^2,
+#    G(u) = (atan(t) / (2 pi t) - 1/8) 2^16 in [0, 2239), a degree-5 polynomial
+#    in v = u - 1/2, evaluated by Horner in int16 stages (16 x 16 products,
+#    rounded shifts), G clamped to [0, 65535] (it is >= 0 exactly).
+#
+# No division, no loop, no variable shift: 10 multiplications of 16 x 16 bits.
+
+#: Newton-Raphson steps of the reciprocal (what the manifest's atan2_iterations counts)
+ATAN2_ITERATIONS = 1
+#: the reciprocal's segments: A >> _RECIP_SEG_BITS indexes the tables
+_RECIP_SEG_BITS = 10
+_RECIP_SEGMENTS = 32
+#: Horner formats (fraction bits) of the stages G, h1 .. h5 of the polynomial
+ATAN_POLY_QBITS: tuple[int, ...] = (4, 3, 4, 5, 6, 7)
+#: coefficients of G(v) = sum c_k v^k, c_k as round(c_k 2^ATAN_POLY_QBITS[k]); a weighted
+#: minimax fit of G on the 65536 values of T (Lawson's iteration on least squares), then
+#: each integer moved by +-1 while the exhaustively measured error decreased
+ATAN_POLY_COEFFS: tuple[int, ...] = (14189, -17001, 13895, -13509, 15497, -15331)
 
 
-def _atan_inv_fixed(n: int, scale_bits: int) -> int:
-    """atan(1/n) * 2^scale_bits for an integer n >= 2, by its Taylor series.
+def _recip_tables() -> tuple[tuple[int, ...], tuple[int, ...]]:
+    """Minimax lines of 2^32 / (2A + 1) per segment of A, exact rational arithmetic.
 
-    Each term is truncated, so the result is within (number of terms) units
-    of the exact value; the guard bits of ``_TABLE_PREC_BITS`` make that
-    irrelevant at BAM32 resolution.
+    Segment i holds A = (32 + i) 2^10 + f, f = 0..1023; the line is
+    T0[i] - floor(T1[i] f / 2^10): T1 the chord's slope (per 2^10 steps of A),
+    T0 the chord moved down by half the deepest deviation of the convex curve
+    below it (at the ends the deviation is 0), both rounded to integers.
     """
-    one = 1 << scale_bits
-    total = 0
-    power = one // n  # 1/n^(2k+1), k = 0
-    k = 0
-    n2 = n * n
-    while power:
-        term = power // (2 * k + 1)
-        total = total - term if k % 2 else total + term
-        power //= n2
-        k += 1
-    return total
+    width = 1 << _RECIP_SEG_BITS
+    t0, t1 = [], []
+    for i in range(_RECIP_SEGMENTS):
+        a0 = (_RECIP_SEGMENTS + i) * width
+
+        def y(f: int, a0: int = a0) -> Fraction:
+            return Fraction(BAM32_TURN, 2 * (a0 + f) + 1)
+
+        slope = (y(0) - y(width - 1)) / (width - 1)
+        deepest = min(y(f) - (y(0) - slope * f) for f in range(width))
+        t0.append(math.floor(y(0) + deepest / 2 + Fraction(1, 2)))
+        t1.append(math.floor(slope * width + Fraction(1, 2)))
+    return tuple(t0), tuple(t1)
 
 
-def _pi_fixed(scale_bits: int) -> int:
-    """pi * 2^scale_bits by Machin's formula 16 atan(1/5) - 4 atan(1/239)."""
-    return 16 * _atan_inv_fixed(5, scale_bits) - 4 * _atan_inv_fixed(239, scale_bits)
+#: the reciprocal's minimax lines: value at the segment start, slope per 2^10 of A
+ATAN_RECIP_T0, ATAN_RECIP_T1 = _recip_tables()
 
 
-def _atan_pow2_fraction_of_turn(i: int) -> Fraction:
-    """atan(2^-i) / (2 pi), to ~2^-150 (i >= 1)."""
-    bits = _TABLE_PREC_BITS
-    return Fraction(_atan_inv_fixed(1 << i, bits), 2 * _pi_fixed(bits))
+def _mulr(a: int, b: int, n: int) -> int:
+    """floor((a b + 2^(n-1)) / 2^n): the C's kern_mul16_round (rounded product shift)."""
+    return (a * b + (1 << (n - 1))) >> n
 
 
-def atan_table_bam32(iterations: int) -> list[int]:
-    """round(atan(2^-i) / (2 pi) * 2^32) for i = 1..iterations."""
-    table = []
-    for i in range(1, iterations + 1):
-        exact = _atan_pow2_fraction_of_turn(i) * BAM32_TURN
-        table.append(math.floor(exact + Fraction(1, 2)))
-    return table
+def _recip(a16: int) -> int:
+    """Twin of the C's reciprocal: ~2^32 / (2 a16 + 1) for a16 in [2^15, 2^16), <= 65535."""
+    i = (a16 >> _RECIP_SEG_BITS) - _RECIP_SEGMENTS
+    f = a16 & ((1 << _RECIP_SEG_BITS) - 1)
+    r = ATAN_RECIP_T0[i] - ((ATAN_RECIP_T1[i] * f) >> _RECIP_SEG_BITS)
+    p = (((a16 * r) << 1) + r) & _MASK32
+    e_biased = ((-p + (1 << 20)) & _MASK32)  # e + 2^20, e = 2^32 - (2A + 1) r
+    if e_biased >= 1 << 21:
+        raise AssertionError(f"atan2 reciprocal: |e| >= 2^20 for A={a16}")
+    e16 = (e_biased >> 8) - (1 << 12)  # floor(e / 2^8)
+    return min(r + _mulr(r >> 1, e16, 23), 0xFFFF)
 
 
-def _table_quantisation_lsb32(iterations: int) -> float:
-    """sum over the table of |rounded - exact|, in BAM32 steps."""
-    total = Fraction(0)
-    for i, q in enumerate(atan_table_bam32(iterations), start=1):
-        total += abs(q - _atan_pow2_fraction_of_turn(i) * BAM32_TURN)
-    return float(total)
+def _poly_bam32(tq: int) -> int:
+    """Twin of the C's polynomial: atan(tq / 2^16) in BAM32, tq in [0, 65535]."""
+    c, q = ATAN_POLY_COEFFS, ATAN_POLY_QBITS
+    u = (tq * tq + (1 << 15)) >> 16
+    v = u - (1 << 15)
+    h = c[5]
+    for k in (4, 3, 2, 1):
+        h = c[k] + _mulr(v, h, 16 + q[k + 1] - q[k])
+        if not -32768 <= h <= 32767:
+            raise AssertionError(f"atan2 polynomial: stage {k} overflows int16 at T={tq}")
+    if abs(v * h) >= (1 << 30) - (1 << 14):  # the C's shift by 15 needs it
+        raise AssertionError(f"atan2 polynomial: |v h1| too large at T={tq}")
+    g = min(max(c[0] + _mulr(v, h, 16 + q[1] - q[0]), 0), 0xFFFF)
+    return (tq << 13) + ((tq * g + 8) >> q[0])
+
+
+def _atan_octant_bam32(a: int, b: int) -> int:
+    """Twin of the C's core: atan(b / a) in BAM32, 0 < b < a <= 2^31."""
+    for limit, shift in ((1 << 16, 16), (1 << 24, 8), (1 << 28, 4), (1 << 30, 2), (1 << 31, 1)):
+        if a < limit:
+            a <<= shift
+            b <<= shift
+    a16 = a >> 16
+    b16 = b >> 16
+    r = _recip(a16)
+    tq = min((b16 * r + (r >> 1) + (1 << 14)) >> 15, 0xFFFF)
+    return _poly_bam32(tq)
 
 
 # ---------------------------------------------------------------------------
-# Error bound of the CORDIC arctangent
+# Exhaustive parts of the error bound (numpy, every value of the discrete inputs)
 # ---------------------------------------------------------------------------
 
 
-def atan2_bam32_error_bound_deg(iterations: int) -> float:
-    """Proven bound on |atan2_bam32(y, x) - atan2(y, x)| in degrees.
+def _mulr_np(a: np.ndarray, b: np.ndarray | int, n: int) -> np.ndarray:
+    return (a * b + (1 << (n - 1))) >> n
 
-    With phi_i the angle of the datapath vector before iteration i (i >= 1),
-    a_i = atan(2^-i) and S_i = sum_{j >= i} a_j, the vectoring rule keeps
-    |phi_i| <= S_i + E_i (a_i <= S_{i+1}), where E_i sums the angle
-    perturbations of the truncating shifts: each iteration perturbs the
-    vector by less than sqrt(2) LSB (one floor in x, one in y), and the
-    vector is at least 2^30 - 2N long, so each perturbs the angle by at
-    most delta = asin(sqrt(2) / (2^30 - 2N)). The accumulated z differs from
-    the input angle by the residual phi_(N+1) (<= S_(N+1) + N delta), the
-    perturbations themselves (<= N delta) and the table quantisation; the
-    one input with a magnitude of 2^31 (an INT32_MIN component) is halved
-    first, which moves its angle by at most 2^-31 rad.
+
+def recip_all() -> tuple[np.ndarray, np.ndarray]:
+    """(A, R(A)) for every A in [2^15, 2^16): the reciprocal, vectorised (= :func:`_recip`)."""
+    a16 = np.arange(1 << 15, 1 << 16, dtype=np.int64)
+    t0 = np.array(ATAN_RECIP_T0, dtype=np.int64)
+    t1 = np.array(ATAN_RECIP_T1, dtype=np.int64)
+    i = (a16 >> _RECIP_SEG_BITS) - _RECIP_SEGMENTS
+    f = a16 & ((1 << _RECIP_SEG_BITS) - 1)
+    r = t0[i] - ((t1[i] * f) >> _RECIP_SEG_BITS)
+    p = (((a16 * r) << 1) + r) & _MASK32
+    e_biased = (-p + (1 << 20)) & _MASK32
+    if int(e_biased.max()) >= 1 << 21:
+        raise AssertionError("atan2 reciprocal: |e| >= 2^20")
+    e16 = (e_biased >> 8) - (1 << 12)
+    return a16, np.minimum(r + _mulr_np(r >> 1, e16, 23), 0xFFFF)
+
+
+def poly_all() -> tuple[np.ndarray, np.ndarray]:
+    """(T, polynomial(T)) for every T in [0, 65535], vectorised (= :func:`_poly_bam32`)."""
+    c, q = ATAN_POLY_COEFFS, ATAN_POLY_QBITS
+    tq = np.arange(0, 1 << 16, dtype=np.int64)
+    v = ((tq * tq + (1 << 15)) >> 16) - (1 << 15)
+    h = np.full_like(tq, c[5])
+    for k in (4, 3, 2, 1):
+        h = c[k] + _mulr_np(v, h, 16 + q[k + 1] - q[k])
+        if int(h.max()) > 32767 or int(h.min()) < -32768:
+            raise AssertionError(f"atan2 polynomial: stage {k} overflows int16")
+    if int(np.abs(v * h).max()) >= (1 << 30) - (1 << 14):
+        raise AssertionError("atan2 polynomial: |v h1| too large for the shift by 15")
+    g = np.clip(c[0] + _mulr_np(v, h, 16 + q[1] - q[0]), 0, 0xFFFF)
+    return tq, (tq << 13) + ((tq * g + 8) >> q[0])
+
+
+def recip_relative_error() -> float:
+    """max over every A of |R (2A + 1) / 2^32 - 1| (exact in float64: products < 2^53)."""
+    a16, r = recip_all()
+    return float(np.abs((r * (2 * a16 + 1)).astype(np.float64) / 2.0**32 - 1.0).max())
+
+
+def poly_error_lsb32() -> float:
+    """max over every T of |polynomial(T) - atan(T / 2^16) / (2 pi) 2^32|, BAM32 steps."""
+    tq, got = poly_all()
+    exact = np.arctan(tq / 65536.0) * (BAM32_TURN / (2.0 * math.pi))
+    # float64 arctan is within a few ulp (~1e-7 BAM32 steps here): a margin of 1e-3
+    return float(np.abs(got - exact).max()) + 1e-3
+
+
+def ratio_error_rad(eps_r: float) -> float:
+    """Bound on |atan(T / 2^16) - atan(b / a)| from the ratio, rad, every input.
+
+    With a = 2^16 (A + alpha), b = 2^16 (B + beta), alpha, beta in [0, 1),
+    A >= 2^15, B <= A (step 1, exact), t = b / a:
+      (B + 1/2) / (A + 1/2) - t = t' (alpha - 1/2) / (A + alpha) + (1/2 - beta) / (A + alpha)
+    with t' = (B + 1/2) / (A + 1/2) <= 1, so |t' - t| <= (1 + t') 2^-16 (and t' <= t + 2^-15);
+    the reciprocal multiplies t' by R (2A + 1) / 2^32 = 1 + eps, |eps| <= eps_r; the
+    rounding to Q16 adds at most 2^-17 + 2^-32 (R / 2 is floored); the clamp at 65535 never
+    moves T further than max(that, 2^-16) from t < 1. So |T / 2^16 - t| <= D(t) =
+    (1 + t') 2^-16 + t' eps_r + 2^-17 + 2^-32, and atan moves by at most
+    D / (1 + m^2), m = max(0, t - D_max) the least of the two arguments. Maximised over
+    t in [0, 1] on a grid, each cell bounded by the numerator at its right end over the
+    denominator at its left end (both are increasing), so the result is an upper bound.
     """
-    n = iterations
-    residual_rad = sum(math.atan(2.0**-j) for j in range(n + 1, n + 64))
-    delta_rad = math.asin(math.sqrt(2.0) / (2.0**_NORM_BITS - 2.0 * n))
-    halving_rad = 2.0**-31
-    table_deg = _table_quantisation_lsb32(n) * BAM32_LSB_DEG
-    return math.degrees(residual_rad + 2 * n * delta_rad + halving_rad) + table_deg
+    def d_of(tt: np.ndarray) -> np.ndarray:
+        tp = np.minimum(1.0, tt + 2.0**-15)
+        return (1.0 + tp) * 2.0**-16 + tp * eps_r + 2.0**-17 + 2.0**-32
+
+    d_max = float(d_of(np.array([1.0]))[0])
+    grid = np.linspace(0.0, 1.0, 100_001)
+    num = d_of(grid[1:])
+    den = 1.0 + np.maximum(0.0, grid[:-1] - d_max) ** 2
+    return float((num / den).max())
 
 
-def _iterations_for(target_deg: float) -> int:
-    n = 1
-    while atan2_bam32_error_bound_deg(n) > target_deg:
-        n += 1
-    return n
+def _round_up(x: float, digits: int = 3) -> float:
+    """x rounded up to ``digits`` significant digits (a stated bound: never below x)."""
+    e = math.floor(math.log10(x)) - digits + 1
+    return math.ceil(x / 10.0**e) * 10.0**e
 
 
-#: CORDIC iterations (shifts 1..N) of the arctangent: the fewest meeting the target
-ATAN2_ITERATIONS = _iterations_for(ATAN2_BAM32_TARGET_DEG)
-#: the table of atan(2^-i), i = 1..ATAN2_ITERATIONS, in BAM32 steps
-ATAN_TABLE_BAM32: tuple[int, ...] = tuple(atan_table_bam32(ATAN2_ITERATIONS))
+def atan2_bam32_error_bound_deg() -> float:
+    """Proven bound on |atan2_bam32(y, x) - atan2(y, x)| in degrees, every int32 pair.
+
+    The octant reduction and the reconstruction are exact (the axes and the
+    diagonals too), so the error is that of the core: the polynomial's, measured
+    exhaustively over all 65536 values of T (:func:`poly_error_lsb32`), plus the
+    ratio's (:func:`ratio_error_rad`, with the reciprocal's relative error
+    measured exhaustively over all 32768 values of A). Stated rounded up to three
+    significant digits.
+    """
+    eps_r = recip_relative_error()
+    total = poly_error_lsb32() * BAM32_LSB_DEG + math.degrees(ratio_error_rad(eps_r))
+    return _round_up(total)
+
+
 #: stated error bound of atan2_bam32, deg (against the exact angle, every input)
-ATAN2_BAM32_ERROR_BOUND_DEG = atan2_bam32_error_bound_deg(ATAN2_ITERATIONS)
+ATAN2_BAM32_ERROR_BOUND_DEG = atan2_bam32_error_bound_deg()
 #: stated error bound of atan2_bam16, deg: half a BAM16 step plus the BAM32 bound
 ATAN2_BAM16_ERROR_BOUND_DEG = 0.5 * BAM16_LSB_DEG + ATAN2_BAM32_ERROR_BOUND_DEG
 
@@ -174,30 +290,6 @@ HYPOT16_ERROR_BOUND_LSB = 0.5
 # ---------------------------------------------------------------------------
 # Twins
 # ---------------------------------------------------------------------------
-
-
-def _atan_octant_bam32(a: int, b: int) -> int:
-    """Twin of the C's CORDIC core: atan(b / a) in BAM32 (mod 2^32), 0 < b < a <= 2^31."""
-    if a >= 1 << 31:  # only a = 2^31 (an INT32_MIN component): halve both
-        a >>= 1
-        b >>= 1
-    s = _NORM_BITS - (a.bit_length() - 1)  # the C's 16/8/4/2/1 steps give the same s
-    x = a << s
-    y = b << s
-    z = 0
-    for k, step in enumerate(ATAN_TABLE_BAM32, start=1):
-        xs = x >> k
-        if y >= 0:
-            x += y >> k
-            y -= xs
-            z += step
-        else:
-            x += (-y) >> k
-            y += xs
-            z -= step
-    if x > _MASK32:  # x only grows: the C's uint32 x never wrapped iff this holds
-        raise AssertionError(f"atan2 CORDIC: x overflowed uint32 for a={a}, b={b}")
-    return z & _MASK32
 
 
 def atan2_bam32(y: int, x: int) -> int:
@@ -269,20 +361,23 @@ def _fmt_deg(value: float) -> str:
 
 def runtime_context() -> dict[str, Any]:
     """Template variables of the kernels (plain data; no decisions left to the template)."""
-    table = [
-        {
-            "shift": i,
-            "bam32": f"0x{q:08X}u",
-            "deg": f"{math.degrees(math.atan(2.0**-i)):.12f}",
-        }
-        for i, q in enumerate(ATAN_TABLE_BAM32, start=1)
-    ]
+    q = ATAN_POLY_QBITS
     return {
         "atan2_iterations": ATAN2_ITERATIONS,
-        "atan_table": table,
+        "recip_t0": [f"{v}u" for v in ATAN_RECIP_T0],
+        "recip_t1": [f"{v}u" for v in ATAN_RECIP_T1],
+        "recip_segments": _RECIP_SEGMENTS,
+        "recip_seg_bits": _RECIP_SEG_BITS,
+        "poly": [
+            {"k": k, "value": c, "q": q[k], "real": f"{c / (1 << q[k]):.6f}"}
+            for k, c in enumerate(ATAN_POLY_COEFFS)
+        ],
+        # stage k (h_k = c_k + v h_(k+1)): product Q(16 + q[k+1]) down to Q(q[k])
+        "poly_shift": {k: 16 + q[k + 1] - q[k] for k in range(5)},
+        "atan_poly_error_lsb16": f"{poly_error_lsb32() / 65536.0:.4f}",
+        "atan_recip_error": f"{recip_relative_error():.3g}",
         "atan2_bam32_bound_deg": _fmt_deg(ATAN2_BAM32_ERROR_BOUND_DEG),
-        "atan2_bam32_bound_lsb32": f"{ATAN2_BAM32_ERROR_BOUND_DEG / BAM32_LSB_DEG:.0f}",
-        "atan2_bam32_target_deg": _fmt_deg(ATAN2_BAM32_TARGET_DEG),
+        "atan2_bam32_bound_lsb16": f"{ATAN2_BAM32_ERROR_BOUND_DEG / BAM16_LSB_DEG:.2f}",
         "atan2_bam16_bound_deg": f"{ATAN2_BAM16_ERROR_BOUND_DEG:.5f}",
         "atan2_required_deg": _fmt_deg(ATAN2_REQUIRED_DEG),
     }

@@ -24,6 +24,17 @@
 
 #include <stdint.h>
 
+/* Binary points of the signals with a power-of-two LSB: raw = value * 2^FRAC. */
+#define INC_ACCEL_OFFSET_APPLY_IN_AX_CNT_FRAC 0
+#define INC_ACCEL_OFFSET_APPLY_IN_AY_CNT_FRAC 0
+#define INC_ACCEL_OFFSET_APPLY_IN_AZ_CNT_FRAC 0
+#define INC_ACCEL_OFFSET_APPLY_PARAM_AX_OFFSET_CNT_FRAC 18
+#define INC_ACCEL_OFFSET_APPLY_PARAM_AY_OFFSET_CNT_FRAC 18
+#define INC_ACCEL_OFFSET_APPLY_PARAM_AZ_OFFSET_CNT_FRAC 18
+#define INC_ACCEL_OFFSET_APPLY_OUT_AX_CAL_CNT_FRAC 0
+#define INC_ACCEL_OFFSET_APPLY_OUT_AY_CAL_CNT_FRAC 0
+#define INC_ACCEL_OFFSET_APPLY_OUT_AZ_CAL_CNT_FRAC 0
+
 /* inputs */
 typedef struct {
     int16_t ax_cnt; /* sQ15.0, 1 LSB = 1 count */

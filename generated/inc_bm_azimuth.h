@@ -12,12 +12,16 @@
  *
  *   in mx_cnt: int16_t, LSB 0.5 count, range [-8192, 8192]
  *   in my_cnt: int16_t, LSB 0.5 count, range [-8192, 8192]
- *   out azimuth_deg: uint16_t, LSB 0.00549316406 deg, wraps at 360 deg, error <= 0.00275408488 deg; binary angle: wraps at 360 deg
+ *   out azimuth_deg: uint16_t, LSB 0.00549316406 deg, wraps at 360 deg, error <= 0.00492658203 deg; binary angle: wraps at 360 deg
  */
 #ifndef INC_BM_AZIMUTH_H
 #define INC_BM_AZIMUTH_H
 
 #include <stdint.h>
+
+/* Binary points of the signals with a power-of-two LSB: raw = value * 2^FRAC. */
+#define INC_BM_AZIMUTH_IN_MX_CNT_FRAC 1
+#define INC_BM_AZIMUTH_IN_MY_CNT_FRAC 1
 
 /* inputs */
 typedef struct {
@@ -27,7 +31,7 @@ typedef struct {
 
 /* outputs */
 typedef struct {
-    uint16_t azimuth_deg; /* binary angle, 1 LSB = 0.00549316406 deg, error <= 0.00275408488 deg */
+    uint16_t azimuth_deg; /* binary angle, 1 LSB = 0.00549316406 deg, error <= 0.00492658203 deg */
 } inc_bm_azimuth_out_t;
 
 /*

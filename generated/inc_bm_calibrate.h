@@ -27,6 +27,20 @@
 
 #include <stdint.h>
 
+/* Binary points of the signals with a power-of-two LSB: raw = value * 2^FRAC. */
+#define INC_BM_CALIBRATE_IN_MX_CNT_FRAC 0
+#define INC_BM_CALIBRATE_IN_MY_CNT_FRAC 0
+#define INC_BM_CALIBRATE_IN_MZ_CNT_FRAC 0
+#define INC_BM_CALIBRATE_PARAM_OFFSET_X_CNT_FRAC 2
+#define INC_BM_CALIBRATE_PARAM_OFFSET_Y_CNT_FRAC 2
+#define INC_BM_CALIBRATE_PARAM_OFFSET_Z_CNT_FRAC 2
+#define INC_BM_CALIBRATE_PARAM_SCALE_X_FRAC 13
+#define INC_BM_CALIBRATE_PARAM_SCALE_Y_FRAC 13
+#define INC_BM_CALIBRATE_PARAM_SCALE_Z_FRAC 13
+#define INC_BM_CALIBRATE_OUT_MX_CAL_CNT_FRAC 1
+#define INC_BM_CALIBRATE_OUT_MY_CAL_CNT_FRAC 1
+#define INC_BM_CALIBRATE_OUT_MZ_CAL_CNT_FRAC 1
+
 /* inputs */
 typedef struct {
     int16_t mx_cnt; /* sQ15.0, 1 LSB = 1 count */

@@ -24,6 +24,17 @@
 
 #include <stdint.h>
 
+/* Binary points of the signals with a power-of-two LSB: raw = value * 2^FRAC. */
+#define INC_BM_HARD_IRON_IN_MIN_X_CNT_FRAC 0
+#define INC_BM_HARD_IRON_IN_MIN_Y_CNT_FRAC 0
+#define INC_BM_HARD_IRON_IN_MIN_Z_CNT_FRAC 0
+#define INC_BM_HARD_IRON_IN_MAX_X_CNT_FRAC 0
+#define INC_BM_HARD_IRON_IN_MAX_Y_CNT_FRAC 0
+#define INC_BM_HARD_IRON_IN_MAX_Z_CNT_FRAC 0
+#define INC_BM_HARD_IRON_OUT_OFFSET_X_CNT_FRAC 2
+#define INC_BM_HARD_IRON_OUT_OFFSET_Y_CNT_FRAC 2
+#define INC_BM_HARD_IRON_OUT_OFFSET_Z_CNT_FRAC 2
+
 /* inputs */
 typedef struct {
     int16_t min_x_cnt; /* sQ15.0, 1 LSB = 1 count */

@@ -23,6 +23,15 @@
 
 #include <stdint.h>
 
+/* Binary points of the signals with a power-of-two LSB: raw = value * 2^FRAC. */
+#define INC_GYRO_OFFSET_ACCUMULATE_IN_X_CNT_FRAC 0
+#define INC_GYRO_OFFSET_ACCUMULATE_IN_Y_CNT_FRAC 0
+#define INC_GYRO_OFFSET_ACCUMULATE_IN_Z_CNT_FRAC 0
+#define INC_GYRO_OFFSET_ACCUMULATE_OUT_SUM_X_CNT_FRAC 0
+#define INC_GYRO_OFFSET_ACCUMULATE_OUT_SUM_Y_CNT_FRAC 0
+#define INC_GYRO_OFFSET_ACCUMULATE_OUT_SUM_Z_CNT_FRAC 0
+#define INC_GYRO_OFFSET_ACCUMULATE_OUT_N_FRAC 0
+
 /* inputs */
 typedef struct {
     int16_t x_cnt; /* sQ15.0, 1 LSB = 1 count */

@@ -24,6 +24,17 @@
 
 #include <stdint.h>
 
+/* Binary points of the signals with a power-of-two LSB: raw = value * 2^FRAC. */
+#define INC_GYRO_OFFSET_APPLY_IN_GX_CNT_FRAC 0
+#define INC_GYRO_OFFSET_APPLY_IN_GY_CNT_FRAC 0
+#define INC_GYRO_OFFSET_APPLY_IN_GZ_CNT_FRAC 0
+#define INC_GYRO_OFFSET_APPLY_PARAM_GX_OFFSET_CNT_FRAC 18
+#define INC_GYRO_OFFSET_APPLY_PARAM_GY_OFFSET_CNT_FRAC 18
+#define INC_GYRO_OFFSET_APPLY_PARAM_GZ_OFFSET_CNT_FRAC 18
+#define INC_GYRO_OFFSET_APPLY_OUT_GX_CAL_CNT_FRAC 16
+#define INC_GYRO_OFFSET_APPLY_OUT_GY_CAL_CNT_FRAC 16
+#define INC_GYRO_OFFSET_APPLY_OUT_GZ_CAL_CNT_FRAC 16
+
 /* inputs */
 typedef struct {
     int16_t gx_cnt; /* sQ15.0, 1 LSB = 1 count */

@@ -22,6 +22,15 @@
 
 #include <stdint.h>
 
+/* Binary points of the signals with a power-of-two LSB: raw = value * 2^FRAC. */
+#define INC_GYRO_OFFSET_FINALIZE_IN_SUM_X_CNT_FRAC 0
+#define INC_GYRO_OFFSET_FINALIZE_IN_SUM_Y_CNT_FRAC 0
+#define INC_GYRO_OFFSET_FINALIZE_IN_SUM_Z_CNT_FRAC 0
+#define INC_GYRO_OFFSET_FINALIZE_IN_N_FRAC 0
+#define INC_GYRO_OFFSET_FINALIZE_OUT_GX_OFFSET_CNT_FRAC 18
+#define INC_GYRO_OFFSET_FINALIZE_OUT_GY_OFFSET_CNT_FRAC 18
+#define INC_GYRO_OFFSET_FINALIZE_OUT_GZ_OFFSET_CNT_FRAC 18
+
 /* inputs */
 typedef struct {
     int32_t sum_x_cnt; /* sQ31.0, 1 LSB = 1 count */

@@ -21,6 +21,11 @@
 
 #include <stdint.h>
 
+/* Binary points of the signals with a power-of-two LSB: raw = value * 2^FRAC. */
+#define INC_GYRO_TO_DPS_IN_GX_CNT_FRAC 16
+#define INC_GYRO_TO_DPS_IN_GY_CNT_FRAC 16
+#define INC_GYRO_TO_DPS_IN_GZ_CNT_FRAC 16
+
 /* inputs */
 typedef struct {
     int32_t gx_cnt; /* sQ15.16, 1 LSB = 1.52587891e-05 count */

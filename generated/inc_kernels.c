@@ -15,100 +15,233 @@
 #define INC_BAM32_180_DEG ((uint32_t)0x80000000u)
 
 /*
- * atan(2^-i) / (2 pi) * 2^32 rounded to nearest, i = 1..INC_ATAN2_ITERATIONS
- * (computed by inclino.codegen.kernels in exact integer arithmetic).
+ * The reciprocal's minimax lines (inclino.codegen.kernels, exact rational
+ * arithmetic): for A = (INC_ATAN_RECIP_SEGMENTS + i) 2^INC_ATAN_RECIP_SEG_BITS + f,
+ * 2^32 / (2A + 1) ~ t0[i] - floor(t1[i] f / 2^INC_ATAN_RECIP_SEG_BITS).
  */
-static const uint32_t inc_atan_table_bam32[INC_ATAN2_ITERATIONS] = {
-    0x12E4051Eu, /* atan(2^-1) = 26.565051177078 deg */
-    0x09FB385Bu, /* atan(2^-2) = 14.036243467926 deg */
-    0x051111D4u, /* atan(2^-3) = 7.125016348902 deg */
-    0x028B0D43u, /* atan(2^-4) = 3.576334374997 deg */
-    0x0145D7E1u, /* atan(2^-5) = 1.789910608246 deg */
-    0x00A2F61Eu, /* atan(2^-6) = 0.895173710211 deg */
-    0x00517C55u, /* atan(2^-7) = 0.447614170861 deg */
-    0x0028BE53u, /* atan(2^-8) = 0.223810500369 deg */
-    0x00145F2Fu, /* atan(2^-9) = 0.111905677066 deg */
-    0x000A2F98u, /* atan(2^-10) = 0.055952891894 deg */
-    0x000517CCu, /* atan(2^-11) = 0.027976452617 deg */
-    0x00028BE6u, /* atan(2^-12) = 0.013988227142 deg */
-    0x000145F3u, /* atan(2^-13) = 0.006994113675 deg */
-    0x0000A2FAu, /* atan(2^-14) = 0.003497056851 deg */
-    0x0000517Du, /* atan(2^-15) = 0.001748528427 deg */
-    0x000028BEu, /* atan(2^-16) = 0.000874264214 deg */
-    0x0000145Fu, /* atan(2^-17) = 0.000437132107 deg */
-    0x00000A30u, /* atan(2^-18) = 0.000218566053 deg */
-    0x00000518u, /* atan(2^-19) = 0.000109283027 deg */
-    0x0000028Cu, /* atan(2^-20) = 0.000054641513 deg */
-    0x00000146u, /* atan(2^-21) = 0.000027320757 deg */
-    0x000000A3u, /* atan(2^-22) = 0.000013660378 deg */
-    0x00000051u, /* atan(2^-23) = 0.000006830189 deg */
-    0x00000029u, /* atan(2^-24) = 0.000003415095 deg */
+#define INC_ATAN_RECIP_SEGMENTS 32u
+#define INC_ATAN_RECIP_SEG_BITS 10u
+
+static const uint16_t inc_atan_recip_t0[INC_ATAN_RECIP_SEGMENTS] = {
+    65527u, /* A from 32768 */
+    63542u, /* A from 33792 */
+    61674u, /* A from 34816 */
+    59912u, /* A from 35840 */
+    58248u, /* A from 36864 */
+    56674u, /* A from 37888 */
+    55183u, /* A from 38912 */
+    53768u, /* A from 39936 */
+    52424u, /* A from 40960 */
+    51146u, /* A from 41984 */
+    49928u, /* A from 43008 */
+    48767u, /* A from 44032 */
+    47659u, /* A from 45056 */
+    46600u, /* A from 46080 */
+    45587u, /* A from 47104 */
+    44617u, /* A from 48128 */
+    43688u, /* A from 49152 */
+    42796u, /* A from 50176 */
+    41941u, /* A from 51200 */
+    41118u, /* A from 52224 */
+    40328u, /* A from 53248 */
+    39567u, /* A from 54272 */
+    38834u, /* A from 55296 */
+    38128u, /* A from 56320 */
+    37447u, /* A from 57344 */
+    36790u, /* A from 58368 */
+    36156u, /* A from 59392 */
+    35543u, /* A from 60416 */
+    34951u, /* A from 61440 */
+    34378u, /* A from 62464 */
+    33824u, /* A from 63488 */
+    33287u, /* A from 64512 */
+};
+
+static const uint16_t inc_atan_recip_t1[INC_ATAN_RECIP_SEGMENTS] = {
+    1986u,
+    1869u,
+    1762u,
+    1664u,
+    1574u,
+    1492u,
+    1415u,
+    1344u,
+    1279u,
+    1218u,
+    1161u,
+    1108u,
+    1059u,
+    1013u,
+    970u,
+    930u,
+    892u,
+    856u,
+    822u,
+    791u,
+    761u,
+    733u,
+    706u,
+    681u,
+    657u,
+    634u,
+    613u,
+    592u,
+    573u,
+    555u,
+    537u,
+    520u,
 };
 
 /*
- * atan(b / a) in BAM32 (modulo 2^32: a result a hair below 0 wraps), for
- * 0 < b < a <= 2^31, i.e. an angle in (0, 45) deg.
- *
- * The vector (a, b) is first scaled by a power of two so that a lies in
- * [2^30, 2^31): exact, and it keeps the full 31 bits for tiny vectors. Only
- * a = 2^31 (an INT32_MIN component) is above and is halved instead.
- * The iterations start at shift 1: the sum of atan(2^-i), i >= 1, is
- * 54.9 deg > 45 deg, so they converge, and the vector grows by
- * prod sqrt(1 + 2^-2i) = 1.1645 only: x stays below 1.1645 * sqrt(2) * 2^31
- * < 2^32 (uint32_t) and |y| below 2^31. x never decreases; y is driven to
- * 0. Both shifts are of non-negative values (|y| is shifted, not y).
+ * G(v) = sum c_k v^k, v = t^2 - 1/2 in Q16, G = (atan(t) / (2 pi t) - 1/8) 2^16:
+ * the coefficients, c_k in Q(q_k) (a weighted minimax fit, then tuned on the
+ * exhaustively measured error; inclino.codegen.kernels.ATAN_POLY_COEFFS).
+ */
+#define INC_ATAN_C0 (14189) /* Q4: 886.812500 */
+#define INC_ATAN_C1 (-17001) /* Q3: -2125.125000 */
+#define INC_ATAN_C2 (13895) /* Q4: 868.437500 */
+#define INC_ATAN_C3 (-13509) /* Q5: -422.156250 */
+#define INC_ATAN_C4 (15497) /* Q6: 242.140625 */
+#define INC_ATAN_C5 (-15331) /* Q7: -119.773438 */
+
+/*
+ * floor((a b + 2^(n-1)) / 2^n) for int16_t a, b and 15 <= n <= 30: a rounded
+ * shift of the exact product. The product is offset by 2^30 in uint32_t
+ * arithmetic (a conversion of a negative int32_t to uint32_t is defined, and
+ * a b + 2^30 + 2^(n-1) lies in [0, 2^32)), so only a non-negative value is
+ * shifted; the offset comes off as 2^(30-n) afterwards. The shift is a byte
+ * move and a short 16-bit shift (no 32-bit shift by n: the AVR shifts one bit
+ * per instruction); for n = 15 the caller guarantees |a b| < 2^30 - 2^14, so
+ * the biased value is below 2^31 and shifts left by one first.
+ */
+static inline int32_t inc_kern_mulr(int16_t a, int16_t b, uint8_t n)
+{
+    const uint32_t biased = (uint32_t)inc_mul16x16(a, b) + ((uint32_t)1u << 30) +
+                            ((uint32_t)1u << (uint8_t)(n - 1u));
+    uint16_t q;
+    if (n >= 16u) {
+        q = (uint16_t)((uint16_t)(biased >> 16) >> (uint8_t)(n - 16u));
+    } else {
+        q = (uint16_t)((biased << (uint8_t)(16u - n)) >> 16);
+    }
+    return (int32_t)q - ((int32_t)1 << (uint8_t)(30u - n));
+}
+
+/* the exact product of two uint16_t (one MUL.UU on the PIC24) */
+static inline uint32_t inc_kern_umul(uint16_t a, uint16_t b)
+{
+    return (uint32_t)a * (uint32_t)b;
+}
+
+/*
+ * R ~ 2^32 / (2A + 1) for A in [2^15, 2^16) (2^31 / (A + 1/2)), at most 65535.
+ * The minimax line is within 2^-12.9 (relative); one Newton-Raphson step
+ * R + R e / 2^32 with e = 2^32 - (2A + 1) R brings it to the 16-bit
+ * quantisation, |R (2A + 1) / 2^32 - 1| <= 1.52e-05 over every A (measured
+ * exhaustively by inclino.codegen.kernels.recip_relative_error).
+ * (2A + 1) R is formed modulo 2^32 as 2 (A R) + R: it is within 2^20 of
+ * 2^32, so e + 2^20, computed as 2^32 - p + 2^20 modulo 2^32, is in [0, 2^21),
+ * and floor(e / 2^8) = (e + 2^20) / 2^8 - 2^12 fits int16_t.
+ */
+static uint16_t inc_atan_recip(uint16_t a)
+{
+    const uint8_t top = (uint8_t)(a >> 8); /* A >> 8 in [128, 256) */
+    const uint8_t i = (uint8_t)((uint8_t)(top >> (INC_ATAN_RECIP_SEG_BITS - 8u)) -
+                                (uint8_t)INC_ATAN_RECIP_SEGMENTS);
+    const uint16_t f = (uint16_t)(a & ((1u << INC_ATAN_RECIP_SEG_BITS) - 1u));
+    /* t1 f < 2^21: floor(t1 f / 2^10) as a byte move and two 16-bit shifts */
+    const uint16_t sag = (uint16_t)((uint16_t)(inc_kern_umul(inc_atan_recip_t1[i], f) >> 8) >>
+                                    (INC_ATAN_RECIP_SEG_BITS - 8u));
+    const uint16_t r0 = (uint16_t)(inc_atan_recip_t0[i] - sag);
+    const uint32_t p = (inc_kern_umul(a, r0) << 1) + (uint32_t)r0; /* modulo 2^32 */
+    const uint32_t e_biased = ((uint32_t)0u - p) + ((uint32_t)1u << 20);
+    const int16_t e16 = (int16_t)((int16_t)(uint16_t)(e_biased >> 8) - (int16_t)4096);
+    const int32_t r1 = (int32_t)r0 + inc_kern_mulr((int16_t)(r0 >> 1), e16, 23u);
+    return (r1 > (int32_t)UINT16_MAX) ? (uint16_t)UINT16_MAX : (uint16_t)r1;
+}
+
+/*
+ * atan(t) / (2 pi) * 2^32 (BAM32) for t = tq / 2^16, tq in [0, 65535], i.e.
+ * an angle in [0, 45) deg: tq 2^13 + tq G(v) with u = round(tq^2 / 2^16),
+ * v = u - 2^15 (Q16, in [-2^15, 2^15)), G by Horner in int16 stages
+ * h_k = c_k + round(v h_(k+1)), each in its own Q format (no stage overflows
+ * and |v h_1| < 2^30 - 2^14: checked over every tq by the twin), G itself in
+ * Q4, clamped to [0, 65535] (exactly, G >= 0). Error: at most
+ * 0.0783 BAM16 steps over every tq (inclino.codegen.kernels.poly_error_lsb32).
+ */
+static uint32_t inc_atan_poly_bam32(uint16_t tq)
+{
+    const uint16_t u = (uint16_t)((inc_kern_umul(tq, tq) + ((uint32_t)1u << 15)) >> 16);
+    const int16_t v = (int16_t)((int32_t)u - (int32_t)32768); /* in [-32768, 32766] */
+    int16_t h = (int16_t)INC_ATAN_C5;
+    int32_t g;
+    uint16_t g16;
+    h = (int16_t)(INC_ATAN_C4 + inc_kern_mulr(v, h, 17u)); /* Q6 */
+    h = (int16_t)(INC_ATAN_C3 + inc_kern_mulr(v, h, 17u)); /* Q5 */
+    h = (int16_t)(INC_ATAN_C2 + inc_kern_mulr(v, h, 17u)); /* Q4 */
+    h = (int16_t)(INC_ATAN_C1 + inc_kern_mulr(v, h, 17u)); /* Q3 */
+    g = INC_ATAN_C0 + inc_kern_mulr(v, h, 15u); /* Q4 */
+    if (g < 0) {
+        g16 = 0u;
+    } else if (g > (int32_t)UINT16_MAX) {
+        g16 = UINT16_MAX;
+    } else {
+        g16 = (uint16_t)g;
+    }
+    /* tq 2^13 as a byte move and a 3-bit shift; tq g < 2^32 - 8 */
+    return (((uint32_t)tq << 16) >> 3) + ((inc_kern_umul(tq, g16) + 8u) >> 4);
+}
+
+/*
+ * atan(b / a) in BAM32 for 0 < b < a <= 2^31, i.e. an angle in (0, 45) deg.
+ * The vector (a, b) is scaled by a power of two that puts the top bit of a
+ * at bit 31 (exact; a = 2^31, an INT32_MIN component, is there already);
+ * A and B are the top 16 bits. t = (B + 1/2) / (A + 1/2) = (2B + 1) R / 2^32
+ * in Q16: round((B R + floor(R / 2)) / 2^15), at most 65535 (t <= 1);
+ * B R + R / 2 + 2^14 < 2^32 (B <= A, R (2A + 1) <= 2^32 (1 + 2^-15)).
  */
 static uint32_t inc_atan_octant_bam32(uint32_t a, uint32_t b)
 {
-    uint32_t x;
-    int32_t y;
-    uint32_t z = 0u;
-    uint8_t i;
+    uint16_t a16;
+    uint16_t b16;
+    uint16_t r;
+    uint32_t num;
+    uint16_t hi;
+    uint16_t tq;
 
-    if (a >= (uint32_t)0x80000000u) {
-        a >>= 1;
-        b >>= 1;
-    }
-    /* binary search of the shift that puts the top bit of a at bit 30 */
-    if (a < ((uint32_t)1u << 15)) {
+    /* binary search of the shift that puts the top bit of a at bit 31 */
+    if (a < ((uint32_t)1u << 16)) {
         a <<= 16;
         b <<= 16;
     }
-    if (a < ((uint32_t)1u << 23)) {
+    if (a < ((uint32_t)1u << 24)) {
         a <<= 8;
         b <<= 8;
     }
-    if (a < ((uint32_t)1u << 27)) {
+    if (a < ((uint32_t)1u << 28)) {
         a <<= 4;
         b <<= 4;
     }
-    if (a < ((uint32_t)1u << 29)) {
+    if (a < ((uint32_t)1u << 30)) {
         a <<= 2;
         b <<= 2;
     }
-    if (a < ((uint32_t)1u << 30)) {
+    if (a < ((uint32_t)1u << 31)) {
         a <<= 1;
         b <<= 1;
     }
-    x = a;
-    y = (int32_t)b; /* b < a < 2^31 */
-
-    for (i = 0u; i < INC_ATAN2_ITERATIONS; i++) {
-        const uint8_t k = (uint8_t)(i + 1u);
-        const int32_t xs = (int32_t)(x >> k); /* x < 2^32, k >= 1: < 2^31 */
-        if (y >= 0) {
-            /* rotate clockwise by atan(2^-k) */
-            x += (uint32_t)y >> k;
-            y -= xs;
-            z += inc_atan_table_bam32[i];
-        } else {
-            /* rotate counter-clockwise by atan(2^-k) */
-            x += ((uint32_t)0u - (uint32_t)y) >> k; /* |y| >> k */
-            y += xs;
-            z -= inc_atan_table_bam32[i];
-        }
+    a16 = (uint16_t)(a >> 16);
+    b16 = (uint16_t)(b >> 16);
+    r = inc_atan_recip(a16);
+    num = inc_kern_umul(b16, r) + (uint32_t)(r >> 1) + ((uint32_t)1u << 14);
+    /* tq = floor(num / 2^15), clamped to 65535: from the top 17 bits */
+    hi = (uint16_t)(num >> 16);
+    if (hi >= 32768u) {
+        tq = UINT16_MAX;
+    } else {
+        tq = (uint16_t)((uint16_t)(hi << 1) | (uint16_t)((uint16_t)num >> 15));
     }
-    return z;
+    return inc_atan_poly_bam32(tq);
 }
 
 uint32_t inc_atan2_bam32(int32_t y, int32_t x)

@@ -24,6 +24,17 @@
 
 #include <stdint.h>
 
+/* Binary points of the signals with a power-of-two LSB: raw = value * 2^FRAC. */
+#define INC_MMC_HARD_IRON_IN_MIN_X_CNT_FRAC 0
+#define INC_MMC_HARD_IRON_IN_MIN_Y_CNT_FRAC 0
+#define INC_MMC_HARD_IRON_IN_MIN_Z_CNT_FRAC 0
+#define INC_MMC_HARD_IRON_IN_MAX_X_CNT_FRAC 0
+#define INC_MMC_HARD_IRON_IN_MAX_Y_CNT_FRAC 0
+#define INC_MMC_HARD_IRON_IN_MAX_Z_CNT_FRAC 0
+#define INC_MMC_HARD_IRON_OUT_OFFSET_X_CNT_FRAC 16
+#define INC_MMC_HARD_IRON_OUT_OFFSET_Y_CNT_FRAC 16
+#define INC_MMC_HARD_IRON_OUT_OFFSET_Z_CNT_FRAC 16
+
 /* inputs */
 typedef struct {
     uint16_t min_x_cnt; /* uQ16.0, 1 LSB = 1 count */

@@ -24,6 +24,17 @@
 
 #include <stdint.h>
 
+/* Binary points of the signals with a power-of-two LSB: raw = value * 2^FRAC. */
+#define INC_MMC_MINMAX_IN_MX_CNT_FRAC 0
+#define INC_MMC_MINMAX_IN_MY_CNT_FRAC 0
+#define INC_MMC_MINMAX_IN_MZ_CNT_FRAC 0
+#define INC_MMC_MINMAX_OUT_MIN_X_CNT_FRAC 0
+#define INC_MMC_MINMAX_OUT_MIN_Y_CNT_FRAC 0
+#define INC_MMC_MINMAX_OUT_MIN_Z_CNT_FRAC 0
+#define INC_MMC_MINMAX_OUT_MAX_X_CNT_FRAC 0
+#define INC_MMC_MINMAX_OUT_MAX_Y_CNT_FRAC 0
+#define INC_MMC_MINMAX_OUT_MAX_Z_CNT_FRAC 0
+
 /* inputs */
 typedef struct {
     uint16_t mx_cnt; /* uQ16.0, 1 LSB = 1 count */

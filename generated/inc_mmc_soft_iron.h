@@ -21,6 +21,14 @@
 
 #include <stdint.h>
 
+/* Binary points of the signals with a power-of-two LSB: raw = value * 2^FRAC. */
+#define INC_MMC_SOFT_IRON_IN_MIN_X_CNT_FRAC 0
+#define INC_MMC_SOFT_IRON_IN_MIN_Y_CNT_FRAC 0
+#define INC_MMC_SOFT_IRON_IN_MAX_X_CNT_FRAC 0
+#define INC_MMC_SOFT_IRON_IN_MAX_Y_CNT_FRAC 0
+#define INC_MMC_SOFT_IRON_OUT_SCALE_X_FRAC 13
+#define INC_MMC_SOFT_IRON_OUT_SCALE_Y_FRAC 13
+
 /* inputs */
 typedef struct {
     uint16_t min_x_cnt; /* uQ16.0, 1 LSB = 1 count */

@@ -16,12 +16,20 @@
  *   in mx_cnt: int16_t, LSB 0.25 count, range [-4096, 4096]
  *   in my_cnt: int16_t, LSB 0.25 count, range [-4096, 4096]
  *   in mz_cnt: int16_t, LSB 0.25 count, range [-4096, 4096]
- *   out azimuth_deg: uint16_t, LSB 0.00549316406 deg, wraps at 360 deg, error <= 0.00693416066 deg; binary angle: wraps at 360 deg
+ *   out azimuth_deg: uint16_t, LSB 0.00549316406 deg, wraps at 360 deg, error <= 0.0091066578 deg; binary angle: wraps at 360 deg
  */
 #ifndef INC_TILT_HEADING_H
 #define INC_TILT_HEADING_H
 
 #include <stdint.h>
+
+/* Binary points of the signals with a power-of-two LSB: raw = value * 2^FRAC. */
+#define INC_TILT_HEADING_IN_AX_CNT_FRAC 0
+#define INC_TILT_HEADING_IN_AY_CNT_FRAC 0
+#define INC_TILT_HEADING_IN_AZ_CNT_FRAC 0
+#define INC_TILT_HEADING_IN_MX_CNT_FRAC 2
+#define INC_TILT_HEADING_IN_MY_CNT_FRAC 2
+#define INC_TILT_HEADING_IN_MZ_CNT_FRAC 2
 
 /* inputs */
 typedef struct {
@@ -35,7 +43,7 @@ typedef struct {
 
 /* outputs */
 typedef struct {
-    uint16_t azimuth_deg; /* binary angle, 1 LSB = 0.00549316406 deg, error <= 0.00693416066 deg */
+    uint16_t azimuth_deg; /* binary angle, 1 LSB = 0.00549316406 deg, error <= 0.0091066578 deg */
 } inc_tilt_heading_out_t;
 
 /*

@@ -3,7 +3,10 @@
 The rendered inc_kernels.c is built with a shim of array wrappers, so the C
 runs over large input sets in C loops; the float reference (numpy) is
 vectorised. The twins (pure Python, slower) are compared with the C bit for
-bit on the edge cases, the small-vector region and a random subset.
+bit on the edge cases, the small-vector region and a random subset; the
+arctangent's core also through its vectorised parts (the reciprocal over every
+divisor, the polynomial over every ratio: the exhaustive measurements its
+stated bound is built from) over every divisor and a million random pairs.
 """
 
 from __future__ import annotations
@@ -225,18 +228,82 @@ def test_atan2_twin_equals_c_bit_for_bit(clib: ctypes.CDLL) -> None:
         assert kernels.atan2_bam16(*pairs[k]) == got16[k]
 
 
-def test_atan2_iteration_count_is_the_fewest_meeting_the_target() -> None:
-    n = kernels.ATAN2_ITERATIONS
-    assert kernels.atan2_bam32_error_bound_deg(n) <= kernels.ATAN2_BAM32_TARGET_DEG
-    assert kernels.atan2_bam32_error_bound_deg(n - 1) > kernels.ATAN2_BAM32_TARGET_DEG
-    assert len(kernels.ATAN_TABLE_BAM32) == n
+def _octant_np(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The core of the twin, vectorised from its parts: atan(b / a) in BAM32, 0 < b < a."""
+    a = a.astype(np.int64)
+    b = b.astype(np.int64)
+    for limit, shift in ((1 << 16, 16), (1 << 24, 8), (1 << 28, 4), (1 << 30, 2), (1 << 31, 1)):
+        m = a < limit
+        a = np.where(m, a << shift, a)
+        b = np.where(m, b << shift, b)
+    a16, b16 = a >> 16, b >> 16
+    recip = kernels.recip_all()[1]
+    r = recip[a16 - (1 << 15)]
+    tq = np.minimum((b16 * r + (r >> 1) + (1 << 14)) >> 15, 0xFFFF)
+    return kernels.poly_all()[1][tq]
 
 
-def test_atan_table_matches_float_atan() -> None:
-    # exact-integer table vs float: at most a rounding-boundary disagreement
-    for i, q in enumerate(kernels.ATAN_TABLE_BAM32, start=1):
-        assert abs(q - math.atan(2.0**-i) / (2 * math.pi) * 2**32) <= 0.5 + 1e-6
-    assert kernels.ATAN_TABLE_BAM32[0] == 316933406  # atan(1/2) = 26.565 deg
+def test_atan2_c_equals_the_vectorised_twin_over_every_divisor(clib: ctypes.CDLL) -> None:
+    """Every top-16-bit divisor A (every reciprocal line) with random B; 1M random pairs."""
+    rng = np.random.default_rng(7)
+    a16 = np.repeat(np.arange(1 << 15, 1 << 16, dtype=np.int64), 8)
+    b16 = (rng.random(a16.size) * a16).astype(np.int64)
+    x = (a16 << 15) + rng.integers(0, 1 << 15, a16.size)  # a in [2^30, 2^31): one shift
+    y = np.minimum((b16 << 15) + rng.integers(0, 1 << 15, a16.size), x - 1)
+    y = np.maximum(y, 1)
+    ry, rx = _random_pairs(1_000_000, seed=123)
+    ax, ay = np.abs(rx.astype(np.int64)), np.abs(ry.astype(np.int64))
+    keep = (ay > 0) & (ay < ax)
+    x = np.concatenate([x, ax[keep]])
+    y = np.concatenate([y, ay[keep]])
+    got = c_atan2(clib, y, x, 32).astype(np.int64)  # first octant: the core alone
+    want = _octant_np(x, y)
+    bad = np.flatnonzero(got != want)
+    assert bad.size == 0, f"C != twin at (y, x) = ({y[bad[0]]}, {x[bad[0]]})"
+
+
+def test_atan2_vectorised_parts_equal_the_scalar_twin() -> None:
+    a16, r = kernels.recip_all()
+    for k in range(0, a16.size, 41):
+        assert kernels._recip(int(a16[k])) == int(r[k])
+    tq, poly = kernels.poly_all()
+    for k in [*range(0, tq.size, 37), 0, 1, 65534, 65535]:
+        assert kernels._poly_bam32(int(tq[k])) == int(poly[k])
+
+
+def test_atan2_reciprocal_is_accurate_and_in_range() -> None:
+    a16, r = kernels.recip_all()
+    assert int(r.min()) >= 1 << 15 and int(r.max()) <= 0xFFFF
+    eps = kernels.recip_relative_error()
+    assert eps < 2.0**-15.9  # the 16-bit quantisation of R, nothing more
+    # the minimax lines alone (before the Newton-Raphson step): within 2^-12.5
+    t0 = np.array(kernels.ATAN_RECIP_T0)
+    t1 = np.array(kernels.ATAN_RECIP_T1)
+    i = (a16 >> 10) - 32
+    r0 = t0[i] - ((t1[i] * (a16 & 1023)) >> 10)
+    assert np.abs(r0 * (2 * a16 + 1) / 2.0**32 - 1).max() < 2.0**-12.5
+
+
+def test_atan2_polynomial_error_and_the_stated_bound() -> None:
+    tq, poly = kernels.poly_all()  # raises if a Horner stage left int16
+    exact = np.arctan(tq / 65536.0) / (2 * math.pi) * 2**32
+    err_lsb16 = float(np.abs(poly - exact).max()) / 65536.0
+    assert err_lsb16 < 0.1
+    assert int(poly[0]) == 0 and int(poly.max()) < 1 << 29  # in [0, 45) deg
+    assert np.all(np.diff(poly) >= 0)  # monotonic: no angle folds back
+    b32 = kernels.ATAN2_BAM32_ERROR_BOUND_DEG
+    parts = kernels.poly_error_lsb32() * kernels.BAM32_LSB_DEG + math.degrees(
+        kernels.ratio_error_rad(kernels.recip_relative_error()))
+    assert parts <= b32 <= parts * 1.01
+    assert kernels.ATAN2_BAM16_ERROR_BOUND_DEG == 0.5 * kernels.BAM16_LSB_DEG + b32
+    assert kernels.ATAN2_BAM16_ERROR_BOUND_DEG <= kernels.ATAN2_REQUIRED_DEG
+
+
+def test_atan2_reciprocal_tables_are_the_rational_minimax_lines() -> None:
+    t0, t1 = kernels._recip_tables()
+    assert (t0, t1) == (kernels.ATAN_RECIP_T0, kernels.ATAN_RECIP_T1)
+    assert len(t0) == len(t1) == 32 and max(t0) < 1 << 16 and max(t1) < 1 << 11
+    assert t0[0] == 65527  # 2^32 / 65537 = 65535.0, less half the line's sag
 
 
 # ---- isqrt, hypot ------------------------------------------------------------------------
@@ -308,8 +375,10 @@ def test_render_is_deterministic_and_fixmath_is_static_text() -> None:
     template = (inclino.REPO_ROOT / "templates/c/inc_fixmath.h.j2").read_text()
     assert template.replace("{{ generator_version }}", "9.9.9") == first["inc_fixmath.h"]
     assert f"#define INC_ATAN2_ITERATIONS {kernels.ATAN2_ITERATIONS}u" in first["inc_kernels.h"]
-    for q in kernels.ATAN_TABLE_BAM32:
-        assert f"0x{q:08X}u" in first["inc_kernels.c"]
+    for v in (*kernels.ATAN_RECIP_T0, *kernels.ATAN_RECIP_T1):
+        assert f"{v}u" in first["inc_kernels.c"]
+    for k, c in enumerate(kernels.ATAN_POLY_COEFFS):
+        assert f"#define INC_ATAN_C{k} ({c})" in first["inc_kernels.c"]
 
 
 def test_render_fails_loudly_on_a_missing_variable() -> None:

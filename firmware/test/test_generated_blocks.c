@@ -105,10 +105,13 @@ static void test_accel_offset_of_a_known_set(void)
     fin.sum_z_cnt = sums.sum_z_cnt;
     fin.n = sums.n;
     inc_accel_offset_finalize_step(&fin, &off);
-    /* sQ13.2: raw = 4 x counts */
-    TEST_ASSERT_EQUAL_INT16(10, off.ax_offset_cnt);   /* 2.5 */
-    TEST_ASSERT_EQUAL_INT16(-20, off.ay_offset_cnt);  /* -5 */
-    TEST_ASSERT_EQUAL_INT16(400, off.az_offset_cnt);  /* 16484 - 16384 = 100 */
+    /* raw = value * 2^FRAC (the binary point the generator chose, from the header) */
+    TEST_ASSERT_EQUAL_INT32(5 * ((int32_t)1 << (INC_ACCEL_OFFSET_FINALIZE_OUT_AX_OFFSET_CNT_FRAC - 1)),
+                            (int32_t)off.ax_offset_cnt); /* 2.5 */
+    TEST_ASSERT_EQUAL_INT32(-5 * ((int32_t)1 << INC_ACCEL_OFFSET_FINALIZE_OUT_AY_OFFSET_CNT_FRAC),
+                            (int32_t)off.ay_offset_cnt); /* -5 */
+    TEST_ASSERT_EQUAL_INT32(100 * ((int32_t)1 << INC_ACCEL_OFFSET_FINALIZE_OUT_AZ_OFFSET_CNT_FRAC),
+                            (int32_t)off.az_offset_cnt); /* 16484 - 16384 = 100 */
 }
 
 /* (1.11): the centre of the extremes of a turn */
@@ -135,9 +138,13 @@ static void test_hard_iron_of_a_known_set(void)
     hi.max_y_cnt = ext.max_y_cnt;
     hi.max_z_cnt = ext.max_z_cnt;
     inc_mmc_hard_iron_step(&hi, &off);
-    TEST_ASSERT_EQUAL_UINT16(32768u, off.offset_x_cnt);
-    TEST_ASSERT_EQUAL_UINT16(32818u, off.offset_y_cnt);
-    TEST_ASSERT_EQUAL_UINT16(30000u, off.offset_z_cnt);
+    /* (max + min) / 2: x (32868 + 32668) / 2, y (33018 + 32618) / 2, z constant */
+    TEST_ASSERT_EQUAL_UINT32((uint32_t)32768u << INC_MMC_HARD_IRON_OUT_OFFSET_X_CNT_FRAC,
+                             (uint32_t)off.offset_x_cnt);
+    TEST_ASSERT_EQUAL_UINT32((uint32_t)32818u << INC_MMC_HARD_IRON_OUT_OFFSET_Y_CNT_FRAC,
+                             (uint32_t)off.offset_y_cnt);
+    TEST_ASSERT_EQUAL_UINT32((uint32_t)30000u << INC_MMC_HARD_IRON_OUT_OFFSET_Z_CNT_FRAC,
+                             (uint32_t)off.offset_z_cnt);
 }
 
 int main(void)
