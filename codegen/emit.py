@@ -119,6 +119,10 @@ def op_data(op: Op, types: dict[str, str], names: _Names) -> dict[str, Any]:
             d["helper"], d["wide"], d["narrow16"] = "mul32x16", op.args[0], op.args[1]
         elif ta == "int16_t":
             d["helper"], d["wide"], d["narrow16"] = "mul32x16", op.args[1], op.args[0]
+        elif tb == "uint16_t":
+            d["helper"], d["wide"], d["narrow16"] = "mul32xu16", op.args[0], op.args[1]
+        elif ta == "uint16_t":
+            d["helper"], d["wide"], d["narrow16"] = "mul32xu16", op.args[1], op.args[0]
         else:
             d["helper"] = "mul32x32"
         d["shift"] = n

@@ -164,6 +164,14 @@ def mul32x16_rshift_round(a: int, b: int, n: int) -> int:
     return _clamp32(_round_half_up_pow2(a * b, n))
 
 
+def mul32xu16_rshift_round(a: int, b: int, n: int) -> int:
+    """``inc_mul32xu16_rshift_round``: clamp(floor((a*b + 2^(n-1)) / 2^n)), b a uint16."""
+    check_int32("mul32xu16_rshift_round", "a", a)
+    check_range("mul32xu16_rshift_round", "b", b, 0, UINT16_MAX)
+    _shift("mul32xu16_rshift_round", n)
+    return _clamp32(_round_half_up_pow2(a * b, n))
+
+
 def mul32x32_rshift_round(a: int, b: int, n: int) -> int:
     """``inc_mul32x32_rshift_round``: clamp(floor((a*b + 2^(n-1)) / 2^n))."""
     check_int32("mul32x32_rshift_round", "a", a)

@@ -96,6 +96,10 @@ def mul(op: Op, x: int, y: int, tx: str, ty: str, where: str) -> int:
         w = fixmath.mul32x16_rshift_round(_in("int32_t", x, where), y, n)
     elif sx:
         w = fixmath.mul32x16_rshift_round(_in("int32_t", y, where), x, n)
+    elif ty == "uint16_t":
+        w = fixmath.mul32xu16_rshift_round(_in("int32_t", x, where), y, n)
+    elif tx == "uint16_t":
+        w = fixmath.mul32xu16_rshift_round(_in("int32_t", y, where), x, n)
     else:
         w = fixmath.mul32x32_rshift_round(_in("int32_t", x, where), _in("int32_t", y, where), n)
     # the helpers saturate at int32; the analysis promised no saturation

@@ -12,12 +12,12 @@
  *   in ax_cnt: int16_t, LSB 1 count, range [-32768, 32767]
  *   in ay_cnt: int16_t, LSB 1 count, range [-32768, 32767]
  *   in az_cnt: int16_t, LSB 1 count, range [-32768, 32767]
- *   param ax_offset_cnt: int32_t, LSB 3.81469727e-06 count, range [-4096, 4096]
- *   param ay_offset_cnt: int32_t, LSB 3.81469727e-06 count, range [-4096, 4096]
- *   param az_offset_cnt: int32_t, LSB 3.81469727e-06 count, range [-4096, 4096]
- *   out ax_cal_cnt: int16_t, LSB 1 count, range [-32768, 32767], error <= 0.500015259 count; saturated to its design range; derived range [-36864, 36863]
- *   out ay_cal_cnt: int16_t, LSB 1 count, range [-32768, 32767], error <= 0.500015259 count; saturated to its design range; derived range [-36864, 36863]
- *   out az_cal_cnt: int16_t, LSB 1 count, range [-32768, 32767], error <= 0.500015259 count; saturated to its design range; derived range [-36864, 36863]
+ *   param ax_offset_cnt: int16_t, LSB 0.25 count, range [-4096, 4096]
+ *   param ay_offset_cnt: int16_t, LSB 0.25 count, range [-4096, 4096]
+ *   param az_offset_cnt: int16_t, LSB 0.25 count, range [-4096, 4096]
+ *   out ax_cal_cnt: int16_t, LSB 1 count, range [-32768, 32767], error <= 0.5 count; saturated to its design range; derived range [-36864, 36863]
+ *   out ay_cal_cnt: int16_t, LSB 1 count, range [-32768, 32767], error <= 0.5 count; saturated to its design range; derived range [-36864, 36863]
+ *   out az_cal_cnt: int16_t, LSB 1 count, range [-32768, 32767], error <= 0.5 count; saturated to its design range; derived range [-36864, 36863]
  */
 #ifndef INC_ACCEL_OFFSET_APPLY_H
 #define INC_ACCEL_OFFSET_APPLY_H
@@ -28,9 +28,9 @@
 #define INC_ACCEL_OFFSET_APPLY_IN_AX_CNT_FRAC 0
 #define INC_ACCEL_OFFSET_APPLY_IN_AY_CNT_FRAC 0
 #define INC_ACCEL_OFFSET_APPLY_IN_AZ_CNT_FRAC 0
-#define INC_ACCEL_OFFSET_APPLY_PARAM_AX_OFFSET_CNT_FRAC 18
-#define INC_ACCEL_OFFSET_APPLY_PARAM_AY_OFFSET_CNT_FRAC 18
-#define INC_ACCEL_OFFSET_APPLY_PARAM_AZ_OFFSET_CNT_FRAC 18
+#define INC_ACCEL_OFFSET_APPLY_PARAM_AX_OFFSET_CNT_FRAC 2
+#define INC_ACCEL_OFFSET_APPLY_PARAM_AY_OFFSET_CNT_FRAC 2
+#define INC_ACCEL_OFFSET_APPLY_PARAM_AZ_OFFSET_CNT_FRAC 2
 #define INC_ACCEL_OFFSET_APPLY_OUT_AX_CAL_CNT_FRAC 0
 #define INC_ACCEL_OFFSET_APPLY_OUT_AY_CAL_CNT_FRAC 0
 #define INC_ACCEL_OFFSET_APPLY_OUT_AZ_CAL_CNT_FRAC 0
@@ -44,16 +44,16 @@ typedef struct {
 
 /* parameters (calibration data) */
 typedef struct {
-    int32_t ax_offset_cnt; /* sQ13.18, 1 LSB = 3.81469727e-06 count */
-    int32_t ay_offset_cnt; /* sQ13.18, 1 LSB = 3.81469727e-06 count */
-    int32_t az_offset_cnt; /* sQ13.18, 1 LSB = 3.81469727e-06 count */
+    int16_t ax_offset_cnt; /* sQ13.2, 1 LSB = 0.25 count */
+    int16_t ay_offset_cnt; /* sQ13.2, 1 LSB = 0.25 count */
+    int16_t az_offset_cnt; /* sQ13.2, 1 LSB = 0.25 count */
 } inc_accel_offset_apply_params_t;
 
 /* outputs */
 typedef struct {
-    int16_t ax_cal_cnt; /* sQ15.0, 1 LSB = 1 count, error <= 0.500015259 count */
-    int16_t ay_cal_cnt; /* sQ15.0, 1 LSB = 1 count, error <= 0.500015259 count */
-    int16_t az_cal_cnt; /* sQ15.0, 1 LSB = 1 count, error <= 0.500015259 count */
+    int16_t ax_cal_cnt; /* sQ15.0, 1 LSB = 1 count, error <= 0.5 count */
+    int16_t ay_cal_cnt; /* sQ15.0, 1 LSB = 1 count, error <= 0.5 count */
+    int16_t az_cal_cnt; /* sQ15.0, 1 LSB = 1 count, error <= 0.5 count */
 } inc_accel_offset_apply_out_t;
 
 /*

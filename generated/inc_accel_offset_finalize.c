@@ -61,39 +61,33 @@ void inc_accel_offset_finalize_step(const inc_accel_offset_finalize_in_t *in, in
     /* - */
     const int32_t t14 = (int32_t)((int32_t)t12 - (int32_t)t13);
 
-    /* saturate before the shift to int32_t sQ13.18 */
-    const int32_t t15 = (int32_t)(t4 < INT32_C(-524288) ? INT32_C(-524288) : (t4 > INT32_C(524287) ? INT32_C(524287) : t4));
-
-    /* output ax_offset_cnt to int32_t sQ13.18 */
-    const int32_t t16 = inc_lsl32((int32_t)t15, 12u);
+    /* output ax_offset_cnt to int16_t sQ13.2 */
+    const int32_t t15_w = inc_shift_round32((int32_t)t4, 4);
+    const int16_t t15 = (int16_t)(t15_w < INT32_C(-32768) ? INT32_C(-32768) : (t15_w > INT32_C(32767) ? INT32_C(32767) : t15_w));
 
     /* saturate to the design range of ax_offset_cnt */
-    const int32_t t17 = (int32_t)(t16 < INT32_C(-1073741824) ? INT32_C(-1073741824) : (t16 > INT32_C(1073741824) ? INT32_C(1073741824) : t16));
+    const int16_t t16 = (int16_t)(t15 < (int16_t)-16384 ? (int16_t)-16384 : (t15 > (int16_t)16384 ? (int16_t)16384 : t15));
 
     /* ax_offset_cnt */
-    out->ax_offset_cnt = t17;
+    out->ax_offset_cnt = t16;
 
-    /* saturate before the shift to int32_t sQ13.18 */
-    const int32_t t18 = (int32_t)(t8 < INT32_C(-524288) ? INT32_C(-524288) : (t8 > INT32_C(524287) ? INT32_C(524287) : t8));
-
-    /* output ay_offset_cnt to int32_t sQ13.18 */
-    const int32_t t19 = inc_lsl32((int32_t)t18, 12u);
+    /* output ay_offset_cnt to int16_t sQ13.2 */
+    const int32_t t17_w = inc_shift_round32((int32_t)t8, 4);
+    const int16_t t17 = (int16_t)(t17_w < INT32_C(-32768) ? INT32_C(-32768) : (t17_w > INT32_C(32767) ? INT32_C(32767) : t17_w));
 
     /* saturate to the design range of ay_offset_cnt */
-    const int32_t t20 = (int32_t)(t19 < INT32_C(-1073741824) ? INT32_C(-1073741824) : (t19 > INT32_C(1073741824) ? INT32_C(1073741824) : t19));
+    const int16_t t18 = (int16_t)(t17 < (int16_t)-16384 ? (int16_t)-16384 : (t17 > (int16_t)16384 ? (int16_t)16384 : t17));
 
     /* ay_offset_cnt */
-    out->ay_offset_cnt = t20;
+    out->ay_offset_cnt = t18;
 
-    /* saturate before the shift to int32_t sQ13.18 */
-    const int32_t t21 = (int32_t)(t14 < INT32_C(-524288) ? INT32_C(-524288) : (t14 > INT32_C(524287) ? INT32_C(524287) : t14));
-
-    /* output az_offset_cnt to int32_t sQ13.18 */
-    const int32_t t22 = inc_lsl32((int32_t)t21, 12u);
+    /* output az_offset_cnt to int16_t sQ13.2 */
+    const int32_t t19_w = inc_shift_round32((int32_t)t14, 4);
+    const int16_t t19 = (int16_t)(t19_w < INT32_C(-32768) ? INT32_C(-32768) : (t19_w > INT32_C(32767) ? INT32_C(32767) : t19_w));
 
     /* saturate to the design range of az_offset_cnt */
-    const int32_t t23 = (int32_t)(t22 < INT32_C(-1073741824) ? INT32_C(-1073741824) : (t22 > INT32_C(1073741824) ? INT32_C(1073741824) : t22));
+    const int16_t t20 = (int16_t)(t19 < (int16_t)-16384 ? (int16_t)-16384 : (t19 > (int16_t)16384 ? (int16_t)16384 : t19));
 
     /* az_offset_cnt */
-    out->az_offset_cnt = t23;
+    out->az_offset_cnt = t20;
 }

@@ -13,9 +13,9 @@
  *   in sum_y_cnt: int32_t, LSB 1 count, range [-16384000, 16383500]
  *   in sum_z_cnt: int32_t, LSB 1 count, range [-16384000, 16383500]
  *   in n: uint16_t, LSB 1 1, range [0, 500]
- *   out ax_offset_cnt: int32_t, LSB 3.81469727e-06 count, range [-4096, 4096], error <= 0.0078125 count; saturated to its design range; derived range [-16384000, 16383500]
- *   out ay_offset_cnt: int32_t, LSB 3.81469727e-06 count, range [-4096, 4096], error <= 0.0078125 count; saturated to its design range; derived range [-16384000, 16383500]
- *   out az_offset_cnt: int32_t, LSB 3.81469727e-06 count, range [-4096, 4096], error <= 0.0078125 count; saturated to its design range; derived range [-16400384, 16367116]
+ *   out ax_offset_cnt: int16_t, LSB 0.25 count, range [-4096, 4096], error <= 0.1328125 count; saturated to its design range; derived range [-16384000, 16383500]
+ *   out ay_offset_cnt: int16_t, LSB 0.25 count, range [-4096, 4096], error <= 0.1328125 count; saturated to its design range; derived range [-16384000, 16383500]
+ *   out az_offset_cnt: int16_t, LSB 0.25 count, range [-4096, 4096], error <= 0.1328125 count; saturated to its design range; derived range [-16400384, 16367116]
  */
 #ifndef INC_ACCEL_OFFSET_FINALIZE_H
 #define INC_ACCEL_OFFSET_FINALIZE_H
@@ -27,9 +27,9 @@
 #define INC_ACCEL_OFFSET_FINALIZE_IN_SUM_Y_CNT_FRAC 0
 #define INC_ACCEL_OFFSET_FINALIZE_IN_SUM_Z_CNT_FRAC 0
 #define INC_ACCEL_OFFSET_FINALIZE_IN_N_FRAC 0
-#define INC_ACCEL_OFFSET_FINALIZE_OUT_AX_OFFSET_CNT_FRAC 18
-#define INC_ACCEL_OFFSET_FINALIZE_OUT_AY_OFFSET_CNT_FRAC 18
-#define INC_ACCEL_OFFSET_FINALIZE_OUT_AZ_OFFSET_CNT_FRAC 18
+#define INC_ACCEL_OFFSET_FINALIZE_OUT_AX_OFFSET_CNT_FRAC 2
+#define INC_ACCEL_OFFSET_FINALIZE_OUT_AY_OFFSET_CNT_FRAC 2
+#define INC_ACCEL_OFFSET_FINALIZE_OUT_AZ_OFFSET_CNT_FRAC 2
 
 /* inputs */
 typedef struct {
@@ -41,9 +41,9 @@ typedef struct {
 
 /* outputs */
 typedef struct {
-    int32_t ax_offset_cnt; /* sQ13.18, 1 LSB = 3.81469727e-06 count, error <= 0.0078125 count */
-    int32_t ay_offset_cnt; /* sQ13.18, 1 LSB = 3.81469727e-06 count, error <= 0.0078125 count */
-    int32_t az_offset_cnt; /* sQ13.18, 1 LSB = 3.81469727e-06 count, error <= 0.0078125 count */
+    int16_t ax_offset_cnt; /* sQ13.2, 1 LSB = 0.25 count, error <= 0.1328125 count */
+    int16_t ay_offset_cnt; /* sQ13.2, 1 LSB = 0.25 count, error <= 0.1328125 count */
+    int16_t az_offset_cnt; /* sQ13.2, 1 LSB = 0.25 count, error <= 0.1328125 count */
 } inc_accel_offset_finalize_out_t;
 
 /*

@@ -6,9 +6,9 @@
 #include "inc_defaults.h"
 
 const inc_accel_offset_apply_params_t INC_ACCEL_OFFSET_APPLY_DEFAULT_PARAMS = {
-    INT32_C(0), /* ax_offset_cnt = 0 */
-    INT32_C(0), /* ay_offset_cnt = 0 */
-    INT32_C(0), /* az_offset_cnt = 0 */
+    (int16_t)0, /* ax_offset_cnt = 0 */
+    (int16_t)0, /* ay_offset_cnt = 0 */
+    (int16_t)0, /* az_offset_cnt = 0 */
 };
 
 const inc_gyro_offset_apply_params_t INC_GYRO_OFFSET_APPLY_DEFAULT_PARAMS = {

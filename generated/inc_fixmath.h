@@ -309,6 +309,56 @@ static inline int32_t inc_mul32x16_rshift_round(int32_t a, int16_t b, uint8_t n)
 }
 
 /*
+ * 32 x unsigned 16-bit product, shifted right with rounding and saturated:
+ *   clamp(floor((a * b + 2^(n-1)) / 2^n), INT32_MIN, INT32_MAX), b in [0, 65535]
+ * (n = 0: clamp(a * b)). Exact for every a, b and n 0..255.
+ * Format and rounding as inc_mul32x16_rshift_round; for a factor in uQ.16 such
+ * as a calibration scale, which a signed 16-bit factor cannot hold.
+ * Saturation: |a * b| < 2^47, so it can saturate only for n <= 16.
+ *
+ * No 64-bit arithmetic: a = a_hi * 2^16 + a_lo as in inc_mul32x16_rshift_round;
+ * a_hi * b is an int16 x uint16 product (|.| <= 2^15 (2^16 - 1) < 2^31, MUL.SU on
+ * the PIC24) and a_lo * b a uint16 x uint16 one (< 2^32, MUL.UU). Then
+ * a * b = t * 2^16 + u with t = a_hi * b + floor(a_lo * b / 2^16), which stays
+ * below 2^31 in magnitude, and u in [0, 65535].
+ */
+static inline int32_t inc_mul32xu16_rshift_round(int32_t a, uint16_t b, uint8_t n)
+{
+    const int16_t a_hi = (int16_t)inc_asr32(a, 16u);
+    const uint16_t a_lo = (uint16_t)((uint32_t)a & 0xFFFFu);
+    const int32_t p_hi = (int32_t)a_hi * (int32_t)b;
+    const uint32_t p_lo = (uint32_t)a_lo * (uint32_t)b;
+    const int32_t t = p_hi + (int32_t)(p_lo >> 16);
+    const uint16_t u = (uint16_t)(p_lo & 0xFFFFu);
+
+    if (n == 0u) {
+        if (t >= (int32_t)32768) {
+            return INT32_MAX;
+        }
+        if (t < (int32_t)-32768) {
+            return INT32_MIN;
+        }
+        return inc_lsl32(t, 16u) + (int32_t)u;
+    }
+    if (n <= 16u) {
+        const uint32_t s = (uint32_t)u + ((uint32_t)1u << (uint8_t)(n - 1u)); /* < 2^17 */
+        const int32_t t1 = t + (int32_t)(s >> 16);
+        const uint32_t u1 = s & 0xFFFFu;
+        if (n <= 15u) {
+            const int32_t lim = (int32_t)1 << (uint8_t)(15u + n); /* <= 2^30 */
+            if (t1 >= lim) {
+                return INT32_MAX;
+            }
+            if (t1 < -lim) {
+                return INT32_MIN;
+            }
+        }
+        return inc_lsl32(t1, (uint8_t)(16u - n)) + (int32_t)(u1 >> n);
+    }
+    return inc_rshift_round32(t, (uint8_t)(n - 16u));
+}
+
+/*
  * 32 x 32-bit product, shifted right with rounding and saturated:
  *   clamp(floor((a * b + 2^(n-1)) / 2^n), INT32_MIN, INT32_MAX)
  * (n = 0: clamp(a * b)). Exact for every a, b and every n 0..255 (the

@@ -32,7 +32,7 @@ void inc_mmc_calibrate_step(const inc_mmc_calibrate_params_t *params, const inc_
     const uint16_t t5 = params->scale_x;
 
     /* * */
-    const int32_t t6 = inc_mul32x32_rshift_round((int32_t)t4, (int32_t)t5, 15u);
+    const int32_t t6 = inc_mul32xu16_rshift_round((int32_t)t4, t5, 15u);
 
     /* my_cnt */
     const uint16_t t7 = in->my_cnt;
@@ -53,7 +53,7 @@ void inc_mmc_calibrate_step(const inc_mmc_calibrate_params_t *params, const inc_
     const uint16_t t12 = params->scale_y;
 
     /* * */
-    const int32_t t13 = inc_mul32x32_rshift_round((int32_t)t11, (int32_t)t12, 15u);
+    const int32_t t13 = inc_mul32xu16_rshift_round((int32_t)t11, t12, 15u);
 
     /* mz_cnt */
     const uint16_t t14 = in->mz_cnt;
@@ -74,7 +74,7 @@ void inc_mmc_calibrate_step(const inc_mmc_calibrate_params_t *params, const inc_
     const uint16_t t19 = params->scale_z;
 
     /* * */
-    const int32_t t20 = inc_mul32x32_rshift_round((int32_t)t18, (int32_t)t19, 15u);
+    const int32_t t20 = inc_mul32xu16_rshift_round((int32_t)t18, t19, 15u);
 
     /* output mx_cal_cnt to int16_t sQ13.2 */
     const int32_t t21_w = inc_shift_round32((int32_t)t6, 11);

@@ -57,7 +57,7 @@ void inc_tilt_heading_step(const inc_tilt_heading_in_t *in, inc_tilt_heading_out
     const uint16_t t13 = inc_isqrt32((uint32_t)t12);
 
     /* * */
-    const int32_t t14 = inc_mul32x32_rshift_round((int32_t)t6, (int32_t)t13, 15u);
+    const int32_t t14 = inc_mul32xu16_rshift_round((int32_t)t6, t13, 15u);
 
     /* my_cnt */
     const int16_t t15 = in->my_cnt;

@@ -141,7 +141,7 @@ def system(design: Design) -> list[Instance]:
         ins = {f"sum_{a}_cnt": f"{src}.sum_{a}_cnt" for a in "xyz"} | {"n": f"{src}.n"}
         # a gyro offset's rounding is a rate bias the integrators accumulate: keep it
         # under 1/100 count (0.00015 dps at 500 dps full scale)
-        tight = {f"{part[0]}{a}_offset_cnt": 0.01 for a in "xyz"}
+        tight = {f"{part[0]}{a}_offset_cnt": 0.01 for a in "xyz"} if part == "gyro" else {}
         out.append(Instance(f"{part}_offset_finalize", b[blk], ins, phase="batch",
                             error_targets=tight))
     out.append(
