@@ -299,8 +299,13 @@ def lower_instance(
     state_specs: dict[str, Signal] = {}
     for out in blk.states:
         lo, hi = inst.state_ranges.get(out, (hull_lo, hull_hi))
+        src = graph.node(graph.outputs[out])
         if out in angle_outputs:
             state_specs[out] = state_spec(out, 32, 0.0, BAM_DEG, 1.0)
+        elif src.op == "input" and src.name in inputs and out not in inst.state_ranges:
+            # a held copy of an input (the previous sample): its format and range
+            held = inputs[src.name]
+            state_specs[out] = Signal(out, "output", held.fmt, held.lo, held.hi, blk.units[out])
         else:
             # integer-valued updates keep the inputs' binary point
             fmt = Fmt(32, lo < 0, in_base, in_exp)

@@ -512,6 +512,10 @@ class Lowerer:
         if a.is_const:
             return Val(None, None, lo=-a.const, hi=-a.const, const=-a.const)  # type: ignore[operator]
         assert a.fmt is not None
+        if not a.modular and a.raw_lo < -(1 << 31) + 1:
+            # -INT32_MIN does not exist: give up the last bit first
+            a = self.conv(a, a.fmt.with_exp(a.fmt.exp + 1), f"node {node.id}: room to negate")
+            assert a.fmt is not None
         lo, hi = -a.raw_hi, -a.raw_lo
         if a.modular:
             fmt = a.fmt
@@ -835,9 +839,21 @@ class Lowerer:
         assert v.fmt is not None
         target = spec.fmt
         if spec.modular:
-            if not (
-                v.fmt.same_base(target) and v.fmt.exp == target.exp and v.fmt.bits == target.bits
+            exact = v.fmt.same_base(target) and v.fmt.exp == target.exp
+            if (
+                v.fmt.same_base(target)
+                and v.period
+                and not exact
+                and target.exp <= v.fmt.exp
+                and v.lo >= 0.0
+                and v.hi <= 360.0
             ):
+                # an angle held in [0, 360) at a coarser binary angle: widen it
+                v = self.conv(
+                    replace(v, modular=True), target, f"output {name} to {target.describe()}"
+                )
+                exact = True
+            if not (exact and v.fmt.bits == target.bits):
                 raise CodegenError(
                     f"instance {self.inst}: angle output {name} is not a wrap to [0, 360) "
                     f"in {target.describe()} (got {v.fmt.describe()})"

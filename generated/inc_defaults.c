@@ -11,6 +11,15 @@ const inc_accel_offset_apply_params_t INC_ACCEL_OFFSET_APPLY_DEFAULT_PARAMS = {
     (int16_t)0, /* az_offset_cnt = 0 */
 };
 
+const inc_accel_calibrate_params_t INC_ACCEL_CALIBRATE_DEFAULT_PARAMS = {
+    (int16_t)0, /* offset_x_cnt = 0 */
+    (int16_t)0, /* offset_y_cnt = 0 */
+    (int16_t)0, /* offset_z_cnt = 0 */
+    (uint16_t)32768u, /* scale_x = 1 */
+    (uint16_t)32768u, /* scale_y = 1 */
+    (uint16_t)32768u, /* scale_z = 1 */
+};
+
 const inc_gyro_offset_apply_params_t INC_GYRO_OFFSET_APPLY_DEFAULT_PARAMS = {
     INT32_C(0), /* gx_offset_cnt = 0 */
     INT32_C(0), /* gy_offset_cnt = 0 */

@@ -12,6 +12,7 @@
 #include "inc_blocks.h"
 
 extern const inc_accel_offset_apply_params_t INC_ACCEL_OFFSET_APPLY_DEFAULT_PARAMS;
+extern const inc_accel_calibrate_params_t INC_ACCEL_CALIBRATE_DEFAULT_PARAMS;
 extern const inc_gyro_offset_apply_params_t INC_GYRO_OFFSET_APPLY_DEFAULT_PARAMS;
 extern const inc_mmc_calibrate_params_t INC_MMC_CALIBRATE_DEFAULT_PARAMS;
 extern const inc_mmc_calibrate_matrix_params_t INC_MMC_CALIBRATE_MATRIX_DEFAULT_PARAMS;

@@ -625,6 +625,31 @@ def mag_calibrate_matrix_apply() -> Block:
     )
 
 
+def accel_calibrate_apply() -> Block:
+    """(1.5) with per-axis scales: ``cal = (new - offset) * scale`` per axis.
+
+    The parameters come from the six-position calibration (models/fits.py), which
+    also removes each axis' scale error; with unit scales it is (1.5).
+    """
+    inputs = _syms([f"a{a}_cnt" for a in AXES])
+    params = _syms([f"offset_{a}_cnt" for a in AXES] + [f"scale_{a}" for a in AXES])
+    outputs = {
+        f"a{a}_cal_cnt": (inputs[f"a{a}_cnt"] - params[f"offset_{a}_cnt"]) * params[f"scale_{a}"]
+        for a in AXES
+    }
+    units = {n: "count" for n in [*inputs, *outputs]}
+    units.update({f"offset_{a}_cnt": "count" for a in AXES})
+    units.update({f"scale_{a}": "1" for a in AXES})
+    return Block(
+        name="accel_calibrate_apply",
+        function=scalar_function("accel_calibrate_apply", {**inputs, **params}, outputs),
+        equations=("(1.5)",),
+        summary="accelerometer offsets and per-axis scales applied (six-position calibration)",
+        units=units,
+        parameters=tuple(params),
+    )
+
+
 def blocks(design: Design) -> list[Block]:
     """The calibration blocks of SYSTEM.md 4.2-4.4, accumulate -> finalize -> apply."""
     return [
@@ -632,6 +657,7 @@ def blocks(design: Design) -> list[Block]:
         accel_offset_finalize(design),
         gyro_offset_finalize(),
         accel_offset_apply(),
+        accel_calibrate_apply(),
         gyro_offset_apply(),
         mag_minmax_accumulate(),
         mag_hard_iron_finalize(),

@@ -146,6 +146,18 @@ class EarthField:
         return self.total_ut * math.sin(math.radians(self.inclination_deg))
 
 
+MAG_CALIBRATIONS = ("per_axis", "ellipse")
+ACCEL_CALIBRATIONS = ("one_position", "six_position")
+
+
+@dataclass(frozen=True)
+class CalibrationMethods:
+    """How the magnetometers and the accelerometer are calibrated (models/fits.py)."""
+
+    magnetometer: str
+    accelerometer: str
+
+
 @dataclass(frozen=True)
 class Operating:
     """Operating conditions the generated code's error bounds assume."""
@@ -178,6 +190,7 @@ class Design:
     bm1422: BmConfig
     output: OutputConfig
     earth_field: EarthField
+    calibration: CalibrationMethods
     operating: Operating
     codegen: CodegenTargets
     ranges: tuple[tuple[str, float, float], ...]  # (pattern, min, max), file order
@@ -244,6 +257,10 @@ _SCHEMA: dict[str, dict[str, Check]] = {
     "earth_field": {
         "total_ut": _number(0.0, 100.0),
         "inclination_deg": _number(-90.0, 90.0, lo_open=False),
+    },
+    "calibration": {
+        "magnetometer": _one_of(MAG_CALIBRATIONS),
+        "accelerometer": _one_of(ACCEL_CALIBRATIONS),
     },
     "operating": {
         "accel_min_g": _number(0.0, 2.0),
@@ -349,6 +366,9 @@ def parse_design(text: str, where: str = "design.toml") -> Design:
         output=OutputConfig(str(v["output"]["azimuth_convention"])),
         earth_field=EarthField(
             float(v["earth_field"]["total_ut"]), float(v["earth_field"]["inclination_deg"])
+        ),
+        calibration=CalibrationMethods(
+            str(v["calibration"]["magnetometer"]), str(v["calibration"]["accelerometer"])
         ),
         operating=Operating(**{k: float(x) for k, x in v["operating"].items()}),
         codegen=CodegenTargets(**{k: float(x) for k, x in v["codegen"].items()}),

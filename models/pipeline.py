@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from . import attitude, azimuth, calibration, complementary, integrators, units
+from . import attitude, azimuth, calibration, complementary, fits, integrators, units
 from .azimuth import compass_to_convention
 from .design import Design
 from .evaluate import evaluate_block
@@ -73,8 +73,10 @@ class FloatRun:
     signals: dict[str, FloatArray] = field(default_factory=dict)
 
     def test_mask(self) -> NDArray[np.bool_]:
-        """Samples outside the calibration segments."""
-        return ~np.isin(self.plant.trace.phase, CALIBRATION_LABELS)
+        """Samples outside the calibration segments (still, cal_turn, the six faces)."""
+        phase = self.plant.trace.phase
+        faces = np.char.startswith(phase.astype(str), "face_") | (phase == "level")
+        return ~(np.isin(phase, CALIBRATION_LABELS) | faces)
 
 
 def _imu_offsets(
@@ -152,11 +154,19 @@ def run_float_model(design: Design, run: PlantRun) -> FloatRun:
     conv = design.output.azimuth_convention
     s: dict[str, FloatArray] = {}
 
-    acc = evaluate_block(
-        calibration.accel_offset_apply(),
-        _xyz("a", run.accel_raw, "_cnt"),
-        {f"a{a}_offset_cnt": float(v) for a, v in zip("xyz", cal.accel_offset_cnt, strict=True)},
-    )
+    six = (fits.fit_parameters(design, run, "six_position.accel")
+           if design.calibration.accelerometer == "six_position" else None)
+    if six is not None:
+        acc = evaluate_block(
+            calibration.accel_calibrate_apply(), _xyz("a", run.accel_raw, "_cnt"), six
+        )
+    else:
+        acc = evaluate_block(
+            calibration.accel_offset_apply(),
+            _xyz("a", run.accel_raw, "_cnt"),
+            {f"a{a}_offset_cnt": float(v)
+             for a, v in zip("xyz", cal.accel_offset_cnt, strict=True)},
+        )
     gyr = evaluate_block(
         calibration.gyro_offset_apply(),
         _xyz("g", run.gyro_raw, "_cnt"),
@@ -171,10 +181,16 @@ def run_float_model(design: Design, run: PlantRun) -> FloatRun:
     att = evaluate_block(attitude.roll_pitch_tilt_block(design), _xyz("a", acc_cal, "_cnt"))
     s |= {"roll_deg": att["roll_deg"], "pitch_deg": att["pitch_deg"], "tilt_deg": att["tilt_deg"]}
 
-    apply = calibration.mag_calibrate_apply()
     az_blk = azimuth.mag_azimuth_block(design)
     for part, raw, mc in (("mmc", run.mmc_raw, cal.mmc), ("bm", run.bm_raw, cal.bm)):
-        m = evaluate_block(apply, _xyz("m", raw, "_cnt"), mc.parameters())
+        ell = (fits.fit_parameters(design, run, f"ellipse.{part}")
+               if design.calibration.magnetometer == "ellipse" else None)
+        if ell is not None:
+            m = evaluate_block(calibration.mag_calibrate_matrix_apply(),
+                               _xyz("m", raw, "_cnt"), ell)
+        else:
+            m = evaluate_block(calibration.mag_calibrate_apply(), _xyz("m", raw, "_cnt"),
+                               mc.parameters())
         mcal = np.column_stack([m[f"m{a}_cal_cnt"] for a in "xyz"])
         s |= _xyz(f"{part}_cal_", mcal, "_cnt")
         az = evaluate_block(az_blk, {"mx_cnt": mcal[:, 0], "my_cnt": mcal[:, 1]})

@@ -38,11 +38,16 @@ class Source:
 
 @dataclass(frozen=True)
 class FreeParameter:
-    """A parameter with no producer in the system: a declared range and default."""
+    """A parameter with no producer in the system: a declared range and default.
+
+    ``fit`` names the host-side calibration that sets it from a run
+    (models/fits.py, e.g. "six_position.accel"), or is empty: a plain setting.
+    """
 
     lo: float
     hi: float
     default: float
+    fit: str = ""
 
 
 @dataclass(frozen=True)
@@ -152,6 +157,18 @@ def system(design: Design) -> list[Instance]:
             {f"a{a}_offset_cnt": f"accel_offset_finalize.a{a}_offset_cnt" for a in "xyz"},
         )
     )
+    # offsets and per-axis scales from the six faces (host-side fit, models/fits.py)
+    acal: dict[str, str | FreeParameter] = {
+        f"offset_{a}_cnt": FreeParameter(-4096.0, 4096.0, 0.0, fit="six_position.accel")
+        for a in "xyz"
+    }
+    acal |= {f"scale_{a}": FreeParameter(0.9, 1.1, 1.0, fit="six_position.accel") for a in "xyz"}
+    out.append(Instance("accel_calibrate", b["accel_calibrate_apply"], _xyz("a", "raw.accel_{a}"),
+                        acal))
+    accel_cal = (
+        "accel_calibrate" if design.calibration.accelerometer == "six_position"
+        else "accel_offset_apply"
+    )
     out.append(
         Instance(
             "gyro_offset_apply",
@@ -169,11 +186,16 @@ def system(design: Design) -> list[Instance]:
         Instance(
             "attitude",
             b["attitude"],
-            _xyz("a", "accel_offset_apply.a{a}_cal_cnt"),
+            _xyz("a", accel_cal + ".a{a}_cal_cnt"),
             atan2_min_radius=(acc_min, acc_min, acc_min),
             operating=f"|a| >= {op.accel_min_g:g} g ({acc_min:g} counts)",
         )
     )
+    mag_cal = {
+        p: f"{p}_calibrate_matrix" if design.calibration.magnetometer == "ellipse"
+        else f"{p}_calibrate"
+        for p in ("mmc", "bm")
+    }
     for part, h_min, unit in (("mmc", mmc_h, "gauss"), ("bm", bm_h, "uT")):
         raw_c = f"raw.{part}_{{a}}"
         minmax = f"{part}_minmax"
@@ -209,11 +231,12 @@ def system(design: Design) -> list[Instance]:
         out.append(cal)
         zero = float(design.mmc5633.zero_field_count) if part == "mmc" else 0.0
         span = 4096.0 if part == "mmc" else 2048.0
+        fit = f"ellipse.{part}"
         mparams: dict[str, str | FreeParameter] = {
-            f"c_{a}_cnt": FreeParameter(zero - span, zero + span, zero) for a in "xyz"
+            f"c_{a}_cnt": FreeParameter(zero - span, zero + span, zero, fit=fit) for a in "xyz"
         }
         mparams |= {
-            f"w_{i}{j}": FreeParameter(-2.0, 2.0, 1.0 if i == j else 0.0)
+            f"w_{i}{j}": FreeParameter(-2.0, 2.0, 1.0 if i == j else 0.0, fit=fit)
             for i in range(3)
             for j in range(3)
         }
@@ -230,7 +253,7 @@ def system(design: Design) -> list[Instance]:
             Instance(
                 f"{part}_azimuth",
                 b["mag_azimuth"],
-                {f"m{a}_cnt": f"{part}_calibrate.m{a}_cal_cnt" for a in "xy"},
+                {f"m{a}_cnt": f"{mag_cal[part]}.m{a}_cal_cnt" for a in "xy"},
                 atan2_min_radius=(h_min,),
                 operating=f"horizontal field >= {h_def:g} {unit} ({h_min:g} counts)",
             )
@@ -239,7 +262,7 @@ def system(design: Design) -> list[Instance]:
         Instance(
             "tilt_heading",
             b["tilt_heading"],
-            _xyz("a", "accel_offset_apply.a{a}_cal_cnt") | _xyz("m", "mmc_calibrate.m{a}_cal_cnt"),
+            _xyz("a", accel_cal + ".a{a}_cal_cnt") | _xyz("m", mag_cal["mmc"] + ".m{a}_cal_cnt"),
             # |(east, north)| = |A|^2 cos(pitch) H_level (models/azimuth.py)
             atan2_min_radius=(acc_min * acc_min * cos_pitch * mmc_h,),
             sqrt_min=(acc_min,),  # the root is |A|

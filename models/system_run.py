@@ -21,6 +21,7 @@ from numpy.typing import NDArray
 
 from .design import Design
 from .evaluate import evaluate_block
+from .fits import fit_parameters
 from .plant.scenario import PlantRun
 from .system import FreeParameter, Instance, system
 
@@ -63,6 +64,7 @@ def run_system(
     """Evaluate every instance's block in float, in data-flow order."""
     out = SystemRun(raw_signals(plant))
     sig = out.signals
+    fitted: dict[str, dict[str, float] | None] = {}
     for inst in instances or system(design):
         blk = inst.block
         idx = None if inst.phase == "batch" else phase_samples(design, plant, inst.phase)
@@ -84,7 +86,10 @@ def run_system(
         for p in blk.parameters:
             ref = inst.parameters[p]
             if isinstance(ref, FreeParameter):
-                params[p] = ref.default
+                if ref.fit and ref.fit not in fitted:
+                    fitted[ref.fit] = fit_parameters(design, plant, ref.fit)
+                got = fitted.get(ref.fit) if ref.fit else None
+                params[p] = got[p] if got else ref.default
             elif ref in sig:
                 params[p] = float(sig[ref][-1])
             else:

@@ -2,7 +2,7 @@
 
 For each of the original's turntable tests, simulated by a bundled scenario, the
 outputs the original looked at are compared with the plant's truth over the test
-segments (every segment but the calibration batches ``still`` and ``cal_turn``):
+segments (every segment but the calibration batches: ``still``, ``cal_turn`` and the six faces):
 
 * L0, the float model (:func:`inclino.models.pipeline.run_float_model`);
 * L1, the generated fixed-point code, run as its Python twin through the device's

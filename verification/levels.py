@@ -24,6 +24,7 @@ from inclino.codegen.ir import BlockIR, Signal
 from inclino.models.angles import wrap180
 from inclino.models.design import Design
 from inclino.models.evaluate import evaluate_block
+from inclino.models.fits import fit_parameters
 from inclino.models.plant.scenario import PlantRun
 from inclino.models.system import FreeParameter, Instance, system
 from numpy.typing import NDArray
@@ -131,6 +132,7 @@ def run_chain(
     insts = {i.name: i for i in (instances or system(design))}
     signals: dict[str, NDArray[np.int64]] = _raw(plant)
     chain = ChainRun(design, plant)
+    fits: dict[str, dict[str, float] | None] = {}
     for ir in irs:
         inst = insts[ir.instance]
         if inst.phase == "batch":
@@ -159,7 +161,8 @@ def run_chain(
         for s in ir.params:
             ref = inst.parameters[s.name]
             if isinstance(ref, FreeParameter):
-                params[s.name] = to_raw(s, ref.default)
+                fitted = _fit(design, plant, ref.fit, fits) if ref.fit else None
+                params[s.name] = to_raw(s, fitted[s.name] if fitted else ref.default)
             elif ref in signals:
                 params[s.name] = int(signals[ref][-1])
             else:
@@ -192,6 +195,14 @@ def run_chain(
         for k, v in out_arr.items():
             signals[f"{ir.instance}.{k}"] = v
     return chain
+
+
+def _fit(design: Design, plant: PlantRun, fit: str,
+         cache: dict[str, dict[str, float] | None]) -> dict[str, float] | None:
+    """A host-side calibration's parameters (models/fits.py), once per run."""
+    if fit not in cache:
+        cache[fit] = fit_parameters(design, plant, fit)
+    return cache[fit]
 
 
 def _all_outputs(irs: list[BlockIR]) -> list[tuple[str, Signal]]:

@@ -267,6 +267,13 @@ _KINDS: dict[str, dict[str, tuple[_Check, Any]]] = {
         "dwell_s": (_pos_number, 1.5),
         "move_s": (_pos_number, 0.5),
     },
+    "pose": {
+        "dwell_s": (_pos_number, None),
+        "move_s": (_pos_number, 1.0),
+        "heading_deg": (_any_number, None),
+        "tip_a_deg": (_any_number, 0.0),
+        "tip_b_deg": (_any_number, 0.0),
+    },
     "handheld": {
         "duration_s": (_pos_number, None),
         "heading_rms_deg": (_nonneg_number, 20.0),
@@ -275,7 +282,7 @@ _KINDS: dict[str, dict[str, tuple[_Check, Any]]] = {
     },
 }
 
-_REQUIRED = {"duration_s"}
+_REQUIRED = {"duration_s", "dwell_s"}
 
 
 def validate_segment(index: int, segment: Mapping[str, Any]) -> dict[str, Any]:
@@ -310,7 +317,7 @@ def validate_segment(index: int, segment: Mapping[str, Any]) -> dict[str, Any]:
                 raise ScenarioError(f"{where}: {key} = {segment[key]!r}: expected {problem}")
             v = segment[key]
             out[key] = float(v) if isinstance(v, int | float) else v
-        elif key in _REQUIRED:
+        elif key in _REQUIRED and default is None:
             raise ScenarioError(f"{where}: missing key {key!r}")
         elif default is not None:
             out[key] = default
@@ -479,6 +486,17 @@ def _build_segment(
             chunks.append(_hold(q, n_dwell, float(set_deg)))
             p = q
         return chunks, p
+    if kind == "pose":
+        # a placement at rest, e.g. one face of a six-position calibration: go the
+        # short way to (heading, tip a, tip b), then hold
+        q = p0.copy()
+        if seg.get("heading_deg") is not None:
+            q[0] = p0[0] + _wrap180(seg["heading_deg"] - p0[0])
+        q[1] = p0[1] + _wrap180(seg["tip_a_deg"] - p0[1])
+        q[2] = p0[2] + _wrap180(seg["tip_b_deg"] - p0[2])
+        n_move = _samples(seg["move_s"], fs, where, "move_s")
+        n_dwell = _samples(seg["dwell_s"], fs, where, "dwell_s")
+        return [_move(p0, q, n_move, fs), _hold(q, n_dwell)], q
     if kind == "handheld":
         n = _samples(seg["duration_s"], fs, where, "duration_s")
         chunk = _handheld(p0, seg, n, fs, rng, where)

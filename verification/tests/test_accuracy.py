@@ -19,15 +19,6 @@ from inclino.verification.accuracy import (
     run_tests,
 )
 
-# The default design misses these targets in simulation; the report's filter study
-# and tilt budget say why and what meets them (ellipse MMC calibration with the
-# bilinear filter; a multi-position accelerometer calibration). strict: once the
-# design meets a target, the XPASS fails and the marker must go.
-MISSED = pytest.mark.xfail(
-    strict=True,
-    reason="default design misses it: see `inclino accuracy` (filter study, tilt budget)",
-)
-
 
 @pytest.fixture(scope="module")
 def design():
@@ -44,8 +35,7 @@ def _target_ids() -> list[str]:
 
 
 @pytest.mark.parametrize("level", ["L0", "L1"])
-@pytest.mark.parametrize("target", [pytest.param(t, marks=MISSED) for t in TARGETS],
-                         ids=_target_ids())
+@pytest.mark.parametrize("target", TARGETS, ids=_target_ids())
 def test_targets_hold_on_the_default_design(report, target, level):
     checks = [c for c in report.targets if c.target == target and c.level == level]
     assert len(checks) == len(target.tests)
@@ -68,11 +58,13 @@ def test_ellipse_calibration_with_bilinear_filter_meets_the_azimuth_targets(repo
     assert v.meets(fmax, fmean), (v.max_deg, v.mean_deg)
 
 
-def test_accel_scale_and_misalignment_account_for_the_tilt_miss(report):
+def test_accel_scale_and_misalignment_account_for_the_residual_tilt_error(report):
+    # with the six-position calibration the scale error is removed; what is left is
+    # mostly the cross-axis misalignment, which the plant without it shows
     limit = next(t.limit_deg for t in TARGETS if t.output == "tilt")
     for test in TILT_TESTS:
         rows = {r.variant: r.stats for r in report.tilt_budget if r.test == test}
-        assert rows["default plant"].max_deg > rows["neither"].max_deg
+        assert rows["default plant"].max_deg >= rows["neither"].max_deg
         assert rows["neither"].max_deg <= limit
 
 
