@@ -2,7 +2,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from inclino.models import fits
 from inclino.models.design import load_design
 from inclino.models.plant.scenario import load_scenario, run_plant
