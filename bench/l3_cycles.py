@@ -23,22 +23,13 @@ import numpy as np
 from inclino.codegen.generate import export, write
 from inclino.codegen.ir import Signal
 from inclino.models.design import load_design
+from inclino.verification.float_baseline import UPDATE
 from inclino.verification.l3 import build_l3, missing_tools
 
 import inclino
 
-PER_SAMPLE = (
-    "accel_offset_apply",
-    "gyro_offset_apply",
-    "gyro_to_dps",
-    "attitude",
-    "mmc_calibrate",
-    "mmc_azimuth",
-    "tilt_heading",
-    "gyro_rect",
-    "gyro_trap",
-    "comp_filter",
-)
+#: the per-sample update of the default design (follows design.toml [calibration])
+PER_SAMPLE = UPDATE
 
 
 def raw_range(s: Signal) -> tuple[int, int]:

@@ -12,31 +12,45 @@ from __future__ import annotations
 from pathlib import Path
 
 import casadi as ca
-from inclino.models.design import Design
+from inclino.models.design import Design, load_design
 from inclino.models.system import system
 
-#: the instances of the per-sample update, in data-flow order
-UPDATE = (
-    "accel_offset_apply",
-    "gyro_offset_apply",
-    "gyro_to_dps",
-    "attitude",
-    "mmc_calibrate",
-    "mmc_azimuth",
-    "tilt_heading",
-    "gyro_rect",
-    "gyro_trap",
-    "comp_filter",
-)
+#: what the per-sample update computes (the device's outputs)
+UPDATE_OUTPUTS = ("attitude", "mmc_azimuth", "tilt_heading", "gyro_rect", "gyro_trap",
+                  "comp_filter")
+
+
+def update_instances(design: Design) -> tuple[str, ...]:
+    """The per-sample instances the outputs depend on, in data-flow order (they follow
+    design.toml [calibration]: e.g. accel_calibrate or accel_offset_apply)."""
+    insts = system(design)
+    by_name = {i.name: i for i in insts}
+    need: set[str] = set()
+    stack = list(UPDATE_OUTPUTS)
+    while stack:
+        name = stack.pop()
+        if name in need:
+            continue
+        need.add(name)
+        for ref in by_name[name].inputs.values():
+            up = ref.split(".", 1)[0]
+            if up != "raw" and by_name[up].phase == "sample":
+                stack.append(up)
+    return tuple(i.name for i in insts if i.name in need)
+
+
+#: the per-sample update of the default design
+UPDATE = update_instances(load_design())
 
 
 def update_function(design: Design) -> ca.Function:
     """One SX Function: raw counts, calibration parameters and state -> the outputs."""
     insts = {i.name: i for i in system(design)}
+    update = update_instances(design)
     env: dict[str, ca.SX] = {}
     ins: dict[str, ca.SX] = {}
     outs: dict[str, ca.SX] = {}
-    for name in UPDATE:
+    for name in update:
         inst = insts[name]
         blk = inst.block
         args: dict[str, ca.SX] = {}
@@ -60,8 +74,7 @@ def update_function(design: Design) -> ca.Function:
         res = blk.function(**args)
         for k, v in res.items():
             env[f"{name}.{k}"] = v
-            if name in ("attitude", "mmc_azimuth", "tilt_heading", "gyro_rect", "gyro_trap",
-                        "comp_filter") or k in blk.states:
+            if name in UPDATE_OUTPUTS or k in blk.states:
                 outs[f"{name}_{k}"] = v
     return ca.Function("inc_float_update", list(ins.values()), list(outs.values()),
                        list(ins), list(outs))
