@@ -15,6 +15,7 @@ from pathlib import Path
 
 from .cbuild import build_shared
 from .ir import BlockIR, Signal
+from .twin import run_steps
 
 _CTYPES: dict[str, type] = {
     "int16_t": ctypes.c_int16,
@@ -92,15 +93,8 @@ class CBlock:
         params: Mapping[str, int] | None = None,
         state: Mapping[str, int] | None = None,
     ) -> dict[str, list[int]]:
-        names = list(inputs)
-        n = len(inputs[names[0]]) if names else 0
-        series: dict[str, list[int]] = {s.name: [] for s in self.ir.outputs}
-        st = dict(state or {})
-        for k in range(n):
-            outs, st = self.step({nm: inputs[nm][k] for nm in names}, params, st)
-            for key, v in outs.items():
-                series[key].append(v)
-        return series
+        """Run over whole series, as :meth:`inclino.codegen.twin.Twin.run`."""
+        return run_steps(self.step, [s.name for s in self.ir.outputs], inputs, params, state)
 
 
 def build_library(

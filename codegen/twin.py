@@ -10,7 +10,7 @@ range analysis cannot go unnoticed.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 
 from . import fixmath, kernels
 from .fmt import CTYPE_BITS, container_range
@@ -214,12 +214,29 @@ class Twin:
         state: Mapping[str, int] | None = None,
     ) -> dict[str, list[int]]:
         """Run over whole series (lists of raw inputs of equal length)."""
-        names = list(inputs)
-        n = len(inputs[names[0]]) if names else 0
-        series: dict[str, list[int]] = {s.name: [] for s in self.ir.outputs}
-        st = dict(state or {})
-        for k in range(n):
-            outs, st = self.step({nm: inputs[nm][k] for nm in names}, params, st)
-            for key, v in outs.items():
-                series[key].append(v)
-        return series
+        return run_steps(self.step, [s.name for s in self.ir.outputs], inputs, params, state)
+
+
+StepCall = Callable[
+    [Mapping[str, int], Mapping[str, int] | None, Mapping[str, int] | None],
+    tuple[dict[str, int], dict[str, int]],
+]
+
+
+def run_steps(
+    step: StepCall,
+    outputs: list[str],
+    inputs: Mapping[str, list[int]],
+    params: Mapping[str, int] | None = None,
+    state: Mapping[str, int] | None = None,
+) -> dict[str, list[int]]:
+    """One step per sample, the state threaded through: the whole-series run of a level."""
+    names = list(inputs)
+    n = len(inputs[names[0]]) if names else 0
+    series: dict[str, list[int]] = {o: [] for o in outputs}
+    st = dict(state or {})
+    for k in range(n):
+        outs, st = step({nm: inputs[nm][k] for nm in names}, params, st)
+        for key, v in outs.items():
+            series[key].append(v)
+    return series

@@ -26,6 +26,7 @@ from inclino.codegen.generate import Export, export, write
 from inclino.codegen.ir import BlockIR, Signal
 from inclino.codegen.twin import Twin, TwinError
 from inclino.models.design import load_design
+from inclino.verification.draws import draw, extremes, raw_range
 
 #: random single steps per instance (twin ~10-60 us a step, C ~10 us through ctypes)
 RANDOM_STEPS = 5000
@@ -36,12 +37,7 @@ SEQUENCE_STEPS = 500
 MAX_EXTREME_COMBOS = 20000
 EXTREME_SAMPLE = 5000
 #: share of random draws that take one of the signal's extremes
-P_EXTREME = 0.25
 
-ANGLE_EXTREMES = {
-    16: (0, 1, 32767, 32768, 65535),
-    32: (0, 1, (1 << 31) - 1, 1 << 31, (1 << 32) - 1),
-}
 
 
 @functools.cache
@@ -53,30 +49,13 @@ def _instances() -> list[str]:
     return [ir.instance for ir in _export().irs]
 
 
-def raw_range(s: Signal) -> tuple[int, int]:
-    """The raw values a signal may take: its declared range, within its container."""
-    if s.modular:
-        return s.fmt.raw_min, s.fmt.raw_max
-    lo = max(s.fmt.raw_min, math.ceil(s.lo / s.fmt.scale))
-    hi = min(s.fmt.raw_max, math.floor(s.hi / s.fmt.scale))
-    assert lo <= hi, f"{s.role} {s.name}: empty raw range [{lo}, {hi}]"
-    return lo, hi
 
 
-def extremes(s: Signal) -> tuple[int, ...]:
-    """lo, hi and 0 when inside; for binary angles the wrap points."""
-    if s.modular:
-        return ANGLE_EXTREMES[s.fmt.bits]
-    lo, hi = raw_range(s)
-    vals = [lo, hi] + ([0] if lo < 0 < hi else [])
-    return tuple(sorted(set(vals)))
 
 
-def draw(rng: random.Random, s: Signal) -> int:
-    if rng.random() < P_EXTREME:
-        return rng.choice(extremes(s))
-    lo, hi = raw_range(s)
-    return rng.randint(lo, hi)
+
+
+
 
 
 def _state_signals(ir: BlockIR) -> dict[str, Signal]:

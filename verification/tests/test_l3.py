@@ -15,7 +15,6 @@ missing.
 from __future__ import annotations
 
 import functools
-import math
 import random
 import struct
 import subprocess
@@ -32,6 +31,7 @@ from inclino.codegen.ir import BlockIR, Signal
 from inclino.codegen.twin import Twin
 from inclino.models.design import load_design
 from inclino.models.plant.scenario import load_scenario, run_plant
+from inclino.verification.draws import draw, raw_range
 from inclino.verification.l3 import L3, build_l3, have_l3, missing_tools
 from inclino.verification.levels import run_chain
 
@@ -41,11 +41,6 @@ SINGLE_STEPS = 1000
 SERIES_EXTRA = 150
 #: held-input sequences of stateful instances (accumulators to their range ends)
 HELD_STEPS = 300
-P_EXTREME = 0.25
-ANGLE_EXTREMES = {
-    16: (0, 1, 32767, 32768, 65535),
-    32: (0, 1, (1 << 31) - 1, 1 << 31, (1 << 32) - 1),
-}
 
 pytestmark = pytest.mark.skipif(
     not (have_l3() and have_compiler()),
@@ -66,27 +61,13 @@ def _ir(instance: str) -> BlockIR:
     return next(ir for ir in _export().irs if ir.instance == instance)
 
 
-def raw_range(s: Signal) -> tuple[int, int]:
-    if s.modular:
-        return s.fmt.raw_min, s.fmt.raw_max
-    lo = max(s.fmt.raw_min, math.ceil(s.lo / s.fmt.scale))
-    hi = min(s.fmt.raw_max, math.floor(s.hi / s.fmt.scale))
-    assert lo <= hi, f"{s.role} {s.name}: empty raw range [{lo}, {hi}]"
-    return lo, hi
 
 
-def extremes(s: Signal) -> tuple[int, ...]:
-    if s.modular:
-        return ANGLE_EXTREMES[s.fmt.bits]
-    lo, hi = raw_range(s)
-    return tuple(sorted({lo, hi, *([0] if lo < 0 < hi else [])}))
 
 
-def draw(rng: random.Random, s: Signal) -> int:
-    if rng.random() < P_EXTREME:
-        return rng.choice(extremes(s))
-    lo, hi = raw_range(s)
-    return rng.randint(lo, hi)
+
+
+
 
 
 def _state_signals(ir: BlockIR) -> dict[str, Signal]:
