@@ -99,13 +99,18 @@ class PeerInput:
 
 
 def peer_input(design: Design, floats: FloatRun, use_mag: bool = True) -> PeerInput:
-    """The run's raw counts with the float model's calibration, in physical units."""
-    plant, cal = floats.plant, floats.calibration
-    gyro = (plant.gyro_raw - cal.gyro_offset_cnt) / design.gyro.lsb_per_dps
-    accel = (plant.accel_raw - cal.accel_offset_cnt) / design.accel.lsb_per_g
+    """The run's samples as the float model calibrated them (the design's own methods:
+    design.toml [calibration]), in physical units: every filter gets the same data."""
+    s = floats.signals
+
+    def xyz(prefix: str, suffix: str) -> FloatArray:
+        return np.column_stack([s[f"{prefix}{a}{suffix}"] for a in "xyz"])
+
+    gyro = xyz("gyro_", "_dps")
+    accel = xyz("accel_cal_", "_cnt") / design.accel.lsb_per_g
     mag = None
     if use_mag:
-        mmc = (plant.mmc_raw - cal.mmc.offset_cnt) * cal.mmc.scale
+        mmc = xyz("mmc_cal_", "_cnt")
         mag = mmc / design.mmc5633.counts_per_gauss * 100.0  # 1 G = 100 uT
     return PeerInput(gyro, accel, mag, design.sampling.dt_s)
 
