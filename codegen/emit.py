@@ -8,6 +8,7 @@ those were taken by :mod:`.formats` and are in the IR.
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any
 
 import jinja2
@@ -200,7 +201,8 @@ def block_data(ir: BlockIR, source: str, initial: dict[str, float]) -> dict[str,
         ops.append(op_data(op, types, names))
         types[op.dst] = op.ctype
     state_fields = [
-        replace_role(next(s for s in ir.outputs if s.name == out)) for out in ir.state_pairs
+        replace(next(s for s in ir.outputs if s.name == out), role="state")
+        for out in ir.state_pairs
     ]
     structs = [
         {"name": f"{prefix}_in_t", "doc": "inputs", "fields": [_field(s) for s in ir.inputs]},
@@ -272,12 +274,6 @@ def block_data(ir: BlockIR, source: str, initial: dict[str, float]) -> dict[str,
         "state_updates": list(ir.state_pairs),
         "uses_kernels": bool(ir.kernels),
     }
-
-
-def replace_role(s: Signal) -> Signal:
-    from dataclasses import replace
-
-    return replace(s, role="state")
 
 
 def defaults_data(ir: BlockIR, defaults: dict[str, float]) -> dict[str, Any] | None:

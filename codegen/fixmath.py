@@ -156,6 +156,16 @@ def sat32_from64(x: int) -> int:
 # ---- multiplication with rounding, division ---------------------------------
 
 
+def combine48_rshift_round(t: int, u: int, n: int) -> int:
+    """``inc_combine48_rshift_round``: clamp(floor((t*2^16 + u + 2^(n-1)) / 2^n))."""
+    check_int32("combine48_rshift_round", "t", t)
+    if t == INT32_MAX:
+        raise FixmathError("combine48_rshift_round: t must be < INT32_MAX (precondition)")
+    check_range("combine48_rshift_round", "u", u, 0, UINT16_MAX)
+    _shift("combine48_rshift_round", n)
+    return _clamp32(_round_half_up_pow2(t * 65536 + u, n))
+
+
 def mul32x16_rshift_round(a: int, b: int, n: int) -> int:
     """``inc_mul32x16_rshift_round``: clamp(floor((a*b + 2^(n-1)) / 2^n)), b an int16."""
     check_int32("mul32x16_rshift_round", "a", a)

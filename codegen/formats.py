@@ -17,7 +17,6 @@ For each instance, in the system's data-flow order:
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, replace
 
 from inclino.models.design import Design
@@ -273,24 +272,10 @@ def lower_instance(
         }
         return _Ctx(inst, graph, design, inputs, params, states, angle_outputs)
 
-    # provisional state formats: angles BAM32; others from their range at 32 bits
-    def state_spec(out: str, bits: int, lo: float, hi: float, base: float) -> Signal:
-        prev = blk.states[out]
-        if out in angle_outputs:
-            return Signal(
-                out,
-                "output",
-                Fmt.of(bits, False, BAM_DEG / (1 << bits)),
-                0.0,
-                BAM_DEG,
-                blk.units[out],
-                modular=True,
-            )
-        dr = design_range(design, f"{inst.name}.{out}")
-        rlo, rhi = dr if dr else inst.state_ranges.get(out, (lo, hi))
-        e = best_exp(rlo, rhi, base, bits, rlo < 0)
-        del prev
-        return Signal(out, "output", Fmt(bits, rlo < 0, base, e), rlo, rhi, blk.units[out])
+    def bam_state(out: str, bits: int) -> Signal:
+        """An angle state: a binary angle of ``bits`` bits over [0, 360)."""
+        return Signal(out, "output", Fmt.of(bits, False, BAM_DEG / (1 << bits)), 0.0, BAM_DEG,
+                      blk.units[out], modular=True)
 
     hull_lo = min((s.lo for s in inputs.values()), default=0.0)
     hull_hi = max((s.hi for s in inputs.values()), default=0.0)
@@ -301,7 +286,7 @@ def lower_instance(
         lo, hi = inst.state_ranges.get(out, (hull_lo, hull_hi))
         src = graph.node(graph.outputs[out])
         if out in angle_outputs:
-            state_specs[out] = state_spec(out, 32, 0.0, BAM_DEG, 1.0)
+            state_specs[out] = bam_state(out, 32)  # provisional; the search narrows it
         elif src.op == "input" and src.name in inputs and out not in inst.state_ranges:
             # a held copy of an input (the previous sample): its format and range
             held = inputs[src.name]
@@ -510,7 +495,3 @@ def _probe_outputs(low: Lowerer) -> dict[str, object]:
 def signals_of(ir: BlockIR) -> dict[str, Signal]:
     """The instance's outputs as "instance.output" -> Signal, for downstream instances."""
     return {f"{ir.instance}.{s.name}": s for s in ir.outputs}
-
-
-def finite(x: float) -> bool:
-    return math.isfinite(x)

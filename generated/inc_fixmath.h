@@ -250,6 +250,49 @@ static inline int32_t inc_sat32_from64(int64_t x)
 /* ======================================================================== */
 
 /*
+ * The rounding and saturation shared by the 32 x 16-bit products: for the exact
+ * product p = t * 2^16 + u (t = floor(p / 2^16) with |t| < 2^31, u in [0, 65535]),
+ *   clamp(floor((p + 2^(n-1)) / 2^n), INT32_MIN, INT32_MAX)
+ * (n = 0: clamp(p)), for every n 0..255, without forming the 48-bit p.
+ * Precondition: t < INT32_MAX (the rounding carry into t must fit); the callers
+ * give |t| <= 2^30 + 2^15 (signed factor) and t < 2^31 - 2^15 (unsigned factor).
+ */
+static inline int32_t inc_combine48_rshift_round(int32_t t, uint16_t u, uint8_t n)
+{
+    if (n == 0u) {
+        /* p = t * 2^16 + u fits iff -2^15 <= t < 2^15 */
+        if (t >= (int32_t)32768) {
+            return INT32_MAX;
+        }
+        if (t < (int32_t)-32768) {
+            return INT32_MIN;
+        }
+        return inc_lsl32(t, 16u) + (int32_t)u;
+    }
+    if (n <= 16u) {
+        /* p + 2^(n-1) = t1 * 2^16 + u1 (carry of the low half into t) */
+        const uint32_t s = (uint32_t)u + ((uint32_t)1u << (uint8_t)(n - 1u)); /* < 2^17 */
+        const int32_t t1 = t + (int32_t)(s >> 16);
+        const uint32_t u1 = s & 0xFFFFu;
+        if (n <= 15u) {
+            /* floor((t1 * 2^16 + u1) / 2^n) >= 2^31 iff t1 >= 2^(15+n),
+             * < -2^31 iff t1 < -2^(15+n) */
+            const int32_t lim = (int32_t)1 << (uint8_t)(15u + n); /* <= 2^30 */
+            if (t1 >= lim) {
+                return INT32_MAX;
+            }
+            if (t1 < -lim) {
+                return INT32_MIN;
+            }
+        }
+        /* t1 * 2^(16-n) is in [-2^31, 2^31 - 2^(16-n)], u1 >> n < 2^(16-n) */
+        return inc_lsl32(t1, (uint8_t)(16u - n)) + (int32_t)(u1 >> n);
+    }
+    /* n >= 17: the rounding bit (n - 1 >= 16) lies in t; u cannot matter */
+    return inc_rshift_round32(t, (uint8_t)(n - 16u));
+}
+
+/*
  * 32 x 16-bit product, shifted right with rounding and saturated:
  *   clamp(floor((a * b + 2^(n-1)) / 2^n), INT32_MIN, INT32_MAX)
  * (n = 0: clamp(a * b)). Exact for every a, b and every n 0..255 (the
@@ -274,38 +317,7 @@ static inline int32_t inc_mul32x16_rshift_round(int32_t a, int16_t b, uint8_t n)
     const int32_t p_lo = (int32_t)a_lo * (int32_t)b; /* |p_lo| < 2^31 */
     const int32_t t = p_hi + inc_asr32(p_lo, 16u); /* |t| <= 2^30 + 2^15 */
     const uint16_t u = (uint16_t)((uint32_t)p_lo & 0xFFFFu);
-
-    if (n == 0u) {
-        /* a * b = t * 2^16 + u fits iff -2^15 <= t < 2^15 */
-        if (t >= (int32_t)32768) {
-            return INT32_MAX;
-        }
-        if (t < (int32_t)-32768) {
-            return INT32_MIN;
-        }
-        return inc_lsl32(t, 16u) + (int32_t)u;
-    }
-    if (n <= 16u) {
-        /* a * b + 2^(n-1) = t1 * 2^16 + u1 (carry of the low half into t) */
-        const uint32_t s = (uint32_t)u + ((uint32_t)1u << (uint8_t)(n - 1u)); /* < 2^17 */
-        const int32_t t1 = t + (int32_t)(s >> 16);
-        const uint32_t u1 = s & 0xFFFFu;
-        if (n <= 15u) {
-            /* floor((t1 * 2^16 + u1) / 2^n) >= 2^31 iff t1 >= 2^(15+n),
-             * < -2^31 iff t1 < -2^(15+n) */
-            const int32_t lim = (int32_t)1 << (uint8_t)(15u + n); /* <= 2^30 */
-            if (t1 >= lim) {
-                return INT32_MAX;
-            }
-            if (t1 < -lim) {
-                return INT32_MIN;
-            }
-        }
-        /* t1 * 2^(16-n) is in [-2^31, 2^31 - 2^(16-n)], u1 >> n < 2^(16-n) */
-        return inc_lsl32(t1, (uint8_t)(16u - n)) + (int32_t)(u1 >> n);
-    }
-    /* n >= 17: the rounding bit (n - 1 >= 16) lies in t; u cannot matter */
-    return inc_rshift_round32(t, (uint8_t)(n - 16u));
+    return inc_combine48_rshift_round(t, u, n);
 }
 
 /*
@@ -330,32 +342,7 @@ static inline int32_t inc_mul32xu16_rshift_round(int32_t a, uint16_t b, uint8_t 
     const uint32_t p_lo = (uint32_t)a_lo * (uint32_t)b;
     const int32_t t = p_hi + (int32_t)(p_lo >> 16);
     const uint16_t u = (uint16_t)(p_lo & 0xFFFFu);
-
-    if (n == 0u) {
-        if (t >= (int32_t)32768) {
-            return INT32_MAX;
-        }
-        if (t < (int32_t)-32768) {
-            return INT32_MIN;
-        }
-        return inc_lsl32(t, 16u) + (int32_t)u;
-    }
-    if (n <= 16u) {
-        const uint32_t s = (uint32_t)u + ((uint32_t)1u << (uint8_t)(n - 1u)); /* < 2^17 */
-        const int32_t t1 = t + (int32_t)(s >> 16);
-        const uint32_t u1 = s & 0xFFFFu;
-        if (n <= 15u) {
-            const int32_t lim = (int32_t)1 << (uint8_t)(15u + n); /* <= 2^30 */
-            if (t1 >= lim) {
-                return INT32_MAX;
-            }
-            if (t1 < -lim) {
-                return INT32_MIN;
-            }
-        }
-        return inc_lsl32(t1, (uint8_t)(16u - n)) + (int32_t)(u1 >> n);
-    }
-    return inc_rshift_round32(t, (uint8_t)(n - 16u));
+    return inc_combine48_rshift_round(t, u, n);
 }
 
 /*

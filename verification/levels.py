@@ -15,7 +15,6 @@ the segment). Every per-sample instance then runs over the whole run.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
@@ -27,6 +26,7 @@ from inclino.models.evaluate import evaluate_block
 from inclino.models.fits import fit_parameters
 from inclino.models.plant.scenario import PlantRun
 from inclino.models.system import FreeParameter, Instance, system
+from inclino.models.system_run import phase_samples
 from numpy.typing import NDArray
 
 #: a level's step: (inputs, params, state) -> (outputs, new state), raw integers
@@ -61,7 +61,6 @@ def series_from_step(step: StepFn, outputs: list[str]) -> SeriesFn:
     return run
 
 RAW_CHANNELS = ("accel", "gyro", "mmc", "bm")
-PHASE_LABELS = {"still": "still", "cal_turn": "cal_turn"}
 
 
 def to_raw(s: Signal, value: float) -> int:
@@ -110,16 +109,6 @@ def _raw(plant: PlantRun) -> dict[str, NDArray[np.int64]]:
     }
 
 
-def _samples(design: Design, plant: PlantRun, phase: str) -> NDArray[np.int64]:
-    n = plant.trace.n
-    if phase == "sample":
-        return np.arange(n)
-    idx = np.flatnonzero(plant.trace.phase == PHASE_LABELS[phase])
-    if phase == "still":
-        idx = idx[: design.sampling.calibration_samples]
-    return idx.astype(np.int64)
-
-
 def run_chain(
     design: Design,
     irs: list[BlockIR],
@@ -139,7 +128,7 @@ def run_chain(
             # once, on the last value of what feeds it
             src_idx = None
         else:
-            src_idx = _samples(design, plant, inst.phase)
+            src_idx = phase_samples(design, plant, inst.phase)
         inputs: dict[str, NDArray[np.int64]] = {}
         for s in ir.inputs:
             ref = inst.inputs[s.name]
@@ -152,8 +141,6 @@ def run_chain(
                 inputs[s.name] = series[src_idx]
             else:
                 inputs[s.name] = series
-        else:
-            pass
         if len(inputs) != len(ir.inputs) or any(v.size == 0 for v in inputs.values()):
             chain.notes.append(f"{ir.instance}: no samples for its phase ({inst.phase})")
             continue
@@ -254,7 +241,3 @@ def float_model_errors(
                 )
             )
     return checks
-
-
-def finite_or_nan(x: float) -> float:
-    return x if math.isfinite(x) else float("nan")

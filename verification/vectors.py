@@ -8,7 +8,6 @@ computes. The Makefile builds it with Unity and the generated C at build time.
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import numpy as np
@@ -17,20 +16,12 @@ from inclino.codegen.generate import export
 from inclino.codegen.ir import BlockIR, Signal
 from inclino.codegen.twin import Twin
 from inclino.models.design import Design
-
-
-def raw_bounds(s: Signal) -> tuple[int, int]:
-    """The raw values a signal may take: its declared range, or the container for angles."""
-    if s.modular:
-        return s.fmt.raw_min, s.fmt.raw_max
-    lo = max(math.ceil(s.lo / s.fmt.scale - 1e-9), s.fmt.raw_min)
-    hi = min(math.floor(s.hi / s.fmt.scale + 1e-9), s.fmt.raw_max)
-    return lo, hi
+from inclino.verification.draws import raw_range
 
 
 def draw(s: Signal, rng: np.random.Generator, k: int) -> int:
     """Vector k of a signal: its extremes first, then uniform over its raw range."""
-    lo, hi = raw_bounds(s)
+    lo, hi = raw_range(s)
     special = [lo, hi] + ([0] if lo <= 0 <= hi else [])
     if s.modular:
         half = 1 << (s.fmt.bits - 1)

@@ -22,6 +22,7 @@ from inclino.models.evaluate import evaluate_block
 from inclino.models.plant.scenario import list_scenarios, load_scenario, run_plant
 from inclino.models.rotations import body_to_world
 from inclino.models.system import system
+from inclino.verification.draws import raw_range
 from inclino.verification.levels import float_model_errors, run_chain
 
 
@@ -74,14 +75,6 @@ def test_bounds_hold_and_c_equals_twin_on_every_scenario(design, exp, twins, cli
 # --- random inputs within the operating conditions ---------------------------
 
 
-def _raw_bounds(s):
-    if s.modular:
-        return s.fmt.raw_min, s.fmt.raw_max
-    lo = max(math.ceil(s.lo / s.fmt.scale - 1e-9), s.fmt.raw_min)
-    hi = min(math.floor(s.hi / s.fmt.scale + 1e-9), s.fmt.raw_max)
-    return lo, hi
-
-
 def _quant(s, value):
     return int(min(max(round(value / s.fmt.scale), s.fmt.raw_min), s.fmt.raw_max))
 
@@ -129,20 +122,18 @@ def test_bounds_hold_on_random_inputs(design, exp, twins, instance):
         for k in range(n):
             row = {}
             for s in ir.inputs:
-                lo, hi = _raw_bounds(s)
+                lo, hi = raw_range(s)
                 row[s.name] = int([lo, hi, rng.integers(lo, hi + 1)][min(k, 2)]
                                   if k < 2 else rng.integers(lo, hi + 1))
             rows.append(row)
     params = {}
     for s in ir.params:
-        lo, hi = _raw_bounds(s)
+        lo, hi = raw_range(s)
         params[s.name] = int(rng.integers(lo, hi + 1))
-    if ir.block == "mag_soft_iron_finalize_xy" or ir.block.endswith("finalize"):
-        pass
     outs = {s.name: s for s in ir.outputs}
     state = {}
     for o, s in zip(ir.state_pairs, ir.states, strict=True):
-        lo, hi = _raw_bounds(s)
+        lo, hi = raw_range(s)
         state[o] = int(rng.integers(lo, hi + 1))
     if instance.endswith("_minmax"):
         # min <= max, as the running state always is
@@ -158,7 +149,7 @@ def test_bounds_hold_on_random_inputs(design, exp, twins, instance):
                 lo_, hi_ = sorted((row[f"min_{a}_cnt"], row[f"max_{a}_cnt"]))
                 if instance.endswith("_soft_iron"):
                     hi_ = lo_ + max(hi_ - lo_, 400)  # a span the scales' design range admits
-                    hi_ = min(hi_, _raw_bounds(next(s for s in ir.inputs
+                    hi_ = min(hi_, raw_range(next(s for s in ir.inputs
                                                     if s.name == f"max_{a}_cnt"))[1])
                     lo_ = hi_ - max(hi_ - lo_, 400)
                 row[f"min_{a}_cnt"], row[f"max_{a}_cnt"] = lo_, hi_

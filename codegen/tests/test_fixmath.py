@@ -43,6 +43,7 @@ HELPERS: dict[str, tuple[tuple[str, ...], str]] = {
     "lsl32": (("int32_t", "uint8_t"), "int32_t"),
     "shift_round32": (("int32_t", "int8_t"), "int32_t"),
     "sat32_from64": (("int64_t",), "int32_t"),
+    "combine48_rshift_round": (("int32_t", "uint16_t", "uint8_t"), "int32_t"),
     "mul32x16_rshift_round": (("int32_t", "int16_t", "uint8_t"), "int32_t"),
     "mul32xu16_rshift_round": (("int32_t", "uint16_t", "uint8_t"), "int32_t"),
     "mul32x32_rshift_round": (("int32_t", "int32_t", "uint8_t"), "int32_t"),
@@ -111,6 +112,8 @@ def _valid(name: str, args: tuple[int, ...]) -> bool:
         return args[1] >= 0 or _fits_lsl(args[0], -args[1])
     if name == "div_round32":
         return args[1] > 0
+    if name == "combine48_rshift_round":
+        return args[0] < I32[1]
     return True
 
 
@@ -216,6 +219,8 @@ EXACT: dict[str, Callable[..., int]] = {
     "lsl32": lambda x, n: x * 2**n,
     "shift_round32": lambda x, n: _round_half_up(Fraction(x, 1 << n)) if n > 0 else x * 2 ** (-n),
     "sat32_from64": lambda x: _clamp(x, *I32),
+    "combine48_rshift_round": lambda t, u, n: _clamp(
+        _round_half_up(Fraction(t * 65536 + u, 1 << n)), *I32),
     "mul32x16_rshift_round": lambda a, b, n: _clamp(_round_half_up(Fraction(a * b, 1 << n)), *I32),
     "mul32xu16_rshift_round": lambda a, b, n: _clamp(_round_half_up(Fraction(a * b, 1 << n)), *I32),
     "mul32x32_rshift_round": lambda a, b, n: _clamp(_round_half_up(Fraction(a * b, 1 << n)), *I32),
