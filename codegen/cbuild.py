@@ -19,7 +19,7 @@ from pathlib import Path
 
 from .errors import CodegenError
 
-#: the project's warning set (Makefile C_WARN), errors on both compilers
+#: the project's warning set (mk/c-tests.mk C_WARN), errors on both compilers
 WARNING_FLAGS: tuple[str, ...] = (
     "-Wall",
     "-Wextra",

@@ -27,7 +27,7 @@ from inclino.codegen.errors import CodegenError
 
 import inclino
 
-#: the project's warning set, errors included (Makefile C_WARN), for the FMU sources
+#: the project's warning set, errors included (mk/c-tests.mk C_WARN), for the FMU sources
 C_FLAGS = "-std=c99 -Wall -Wextra -Wpedantic -Wconversion -Wsign-conversion -Werror"
 
 
