@@ -2,7 +2,7 @@
 
 Every ``inc_<name>`` helper of ``templates/c/inc_fixmath.h.j2`` has a twin
 ``<name>`` here that returns the same integer for every argument the C
-accepts (ARCHITECTURE.md, "Fixed-point rules"). The twins are written from
+accepts (docs/architecture.md, "Fixed-point rules"). The twins are written from
 the mathematical definition stated in the C comment (floor, round half up,
 clamp, modulo), not by retracing the C's 16-bit pieces: the C is tested
 against them, bit for bit, in ``codegen/tests/test_fixmath.py``.

@@ -6,7 +6,7 @@ and arctangent table, the stated error bounds), holds a bit-exact
 Python twin of each kernel, and renders the runtime (``inc_fixmath.h`` and the
 kernels).
 
-Kernels (ARCHITECTURE.md, "Fixed-point rules": owned by the codegen, each
+Kernels (docs/architecture.md, "Fixed-point rules": owned by the codegen, each
 with a stated error bound and a bit-exact twin):
 
 ``atan2_bam32(y, x)`` / ``atan2_bam16(y, x)``

@@ -6,7 +6,7 @@
  * (same names without the inc_ prefix).
  *
  * These are the "small set of inline helpers with defined semantics" of
- * ARCHITECTURE.md, "Fixed-point rules": every right shift of a possibly
+ * docs/architecture.md, "Fixed-point rules": every right shift of a possibly
  * negative value, every rounding and every narrowing in generated code goes
  * through them, and the Python bit-exact twin mirrors each one exactly.
  *
@@ -20,8 +20,9 @@
  *     of 32 or more. int16_t/int32_t are two's complement by definition
  *     (C99 7.18.1.1).
  *   - No floating point. No division except in inc_div_round32, which is
- *     there for the stated exceptions of ARCHITECTURE.md (per-sample code
- *     divides by constants folded at generation time instead).
+ *     there for the stated exceptions of docs/architecture.md, "Fixed-point
+ *     rules" (per-sample code divides by constants folded at generation time
+ *     instead).
  *   - int64_t only in inc_sat32_from64 (not used by the generated code);
  *     everything else is done in 16- and 32-bit pieces, as the PIC24 does
  *     it.

@@ -1,1 +1,1 @@
-"""Symbolic models of the device (SYSTEM.md section 4), the design file and the plant."""
+"""Symbolic models of the device (docs/device.md 4), the design file and the plant."""

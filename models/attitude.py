@@ -1,4 +1,4 @@
-"""Inclination from the accelerometer (SYSTEM.md 4.5): roll, pitch and tilt.
+"""Inclination from the accelerometer (docs/device.md 4.5): roll, pitch and tilt.
 
 Frame: body x/y/z of the PCB, z up when the board lies flat, so the
 accelerometer at rest reads the specific force, +1 g on z when flat.

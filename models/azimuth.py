@@ -1,4 +1,4 @@
-"""Azimuth from the magnetometer (SYSTEM.md 4.7) and, beyond the device, tilt compensation.
+"""Azimuth from the magnetometer (docs/device.md 4.7) and, beyond the device, tilt compensation.
 
 Frame: body x/y/z of the PCB, z up when flat; the heading is that of the body y
 axis, clockwise from magnetic north. With the board flat and y pointing north
@@ -8,7 +8,7 @@ the horizontal field lies along +y.
 device uses (2.12) psi = 180/pi * atan2(Mx, My) in -180..180 deg and maps it to
 its output convention. For this frame the mappings are:
 
-* ``device``  (SYSTEM.md 4.7): az = wrap360(180 - psi): north 180, east 270,
+* ``device``  (docs/device.md 4.7): az = wrap360(180 - psi): north 180, east 270,
   south 0, west 90, increasing clockwise;
 * ``compass``: az = wrap360(-psi): north 0, east 90, clockwise.
 

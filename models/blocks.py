@@ -1,4 +1,4 @@
-"""The block registry: every symbolic block of SYSTEM.md section 4 in one list.
+"""The block registry: every symbolic block of docs/device.md 4 in one list.
 
 A block is a CasADi SX :class:`casadi.Function` with scalar, named inputs and
 outputs, plus the metadata later stages need (equation numbers, units, which
@@ -44,7 +44,7 @@ class Block:
         angle_inputs: signal inputs that are such angles (states of angle outputs are too).
         runs: "per_sample" for blocks in the per-sample update, "per_batch" for blocks
             run once per calibration batch (the finalize steps; division by a
-            non-constant is allowed there, ARCHITECTURE.md "Fixed-point rules").
+            non-constant is allowed there, docs/architecture.md, "Fixed-point rules").
     """
 
     name: str

@@ -1,4 +1,4 @@
-"""Calibration of the IMU offsets and of the magnetometers (SYSTEM.md 4.2-4.4).
+"""Calibration of the IMU offsets and of the magnetometers (docs/device.md 4.2-4.4).
 
 Equations (1.4)..(1.9) (accelerometer and gyroscope offsets), (1.11)/(1.12) (hard
 iron), (1.13)..(1.18) (2-D rotation method) and (1.19)..(1.22) (simplified per-axis
@@ -20,7 +20,8 @@ Three forms:
 
   The finalize blocks divide by the sample count and by the axis spans: they run
   once per calibration, not per sample (the stated exception to the no-division
-  rule of ARCHITECTURE.md). The per-sample apply blocks only subtract and multiply.
+  rule of docs/architecture.md, "Fixed-point rules"). The per-sample apply blocks
+  only subtract and multiply.
 * **numpy batch functions** on ``(N, 3)`` (or ``(N, 2)``) sample arrays, for the
   simulator and for tests; they equal the streaming form.
 * **parameter objects** (:class:`ImuOffsets`, :class:`MagCalibration`,
@@ -653,7 +654,7 @@ def accel_calibrate_apply() -> Block:
 
 
 def blocks(design: Design) -> list[Block]:
-    """The calibration blocks of SYSTEM.md 4.2-4.4, accumulate -> finalize -> apply."""
+    """The calibration blocks of docs/device.md 4.2-4.4, accumulate -> finalize -> apply."""
     return [
         imu_offset_accumulate(),
         accel_offset_finalize(design),

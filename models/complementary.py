@@ -1,4 +1,4 @@
-"""The complementary filter (SYSTEM.md 4.8) as a discrete, wrap-safe CasADi step.
+"""The complementary filter (docs/device.md 4.8) as a discrete, wrap-safe CasADi step.
 
 Continuous design. With tau = 1 / (2 pi f_c), the heading psi follows
 

@@ -18,7 +18,7 @@ from typing import Any
 
 DEFAULT_DESIGN_PATH = Path(__file__).with_name("design.toml")
 
-#: accel full scale [g] -> sensitivity [LSB/g] (IIM-42652 ACCEL_FS_SEL, SENSORS.md)
+#: accel full scale [g] -> sensitivity [LSB/g] (IIM-42652 ACCEL_FS_SEL, docs/parts.md)
 ACCEL_LSB_PER_G = {16: 2048.0, 8: 4096.0, 4: 8192.0, 2: 16384.0}
 #: accel full scale [g] -> ACCEL_FS_SEL code
 ACCEL_FS_SEL = {16: 0, 8: 1, 4: 2, 2: 3}

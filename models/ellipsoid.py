@@ -1,6 +1,6 @@
 """Full ellipsoid (3-D) and ellipse (2-D) fit for the magnetometer (beyond the device).
 
-SYSTEM.md 4.4 names the 3-axis ellipsoid fit as the exact but costly form of the
+docs/device.md 4.4 names the 3-axis ellipsoid fit as the exact but costly form of the
 soft-iron correction; the device uses the per-axis method (1.19)..(1.22) instead.
 This module runs on the host: it fits a centre ``c`` (hard iron) and a symmetric
 positive-definite soft-iron matrix ``W`` such that ``|W (m - c)| = radius`` on the

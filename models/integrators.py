@@ -1,4 +1,4 @@
-"""Angles from the gyroscope (SYSTEM.md 4.6): rectangle and trapezoid integration.
+"""Angles from the gyroscope (docs/device.md 4.6): rectangle and trapezoid integration.
 
 (2.8) angle = angle_prev + G * dt, dt the time since the previous sample.
 (2.9) rectangle rule over one step: area = dt * f(b), the current sample.

@@ -72,7 +72,7 @@ class Instance:
         defaults: parameter -> value used when no calibration is stored (connected
             parameters; a free parameter carries its own default).
         phase: when the instance runs: "sample" (every sample), "still" (on the
-            samples of a calibration at rest, SYSTEM.md 4.2), "cal_turn" (on the
+            samples of a calibration at rest, docs/device.md 4.2), "cal_turn" (on the
             samples of a calibration turn, 4.3/4.4) or "batch" (once, after the
             accumulators that feed it).
         initial_from: state output -> "instance.output" whose first value starts the

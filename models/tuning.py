@@ -1,4 +1,4 @@
-"""Analytic tuning of the complementary filter's crossover (SYSTEM.md 4.8).
+"""Analytic tuning of the complementary filter's crossover (docs/device.md 4.8).
 
 The heading error of the linear filter is e = L(n_m + d) + (H/s)(n_w + b): the
 magnetometer azimuth's white noise n_m and the magnetic disturbance d through the

@@ -1,4 +1,4 @@
-"""Raw sensor counts -> physical units (SYSTEM.md 4.1, equations (1.1), (1.3), (1.10)).
+"""Raw sensor counts -> physical units (docs/device.md 4.1, equations (1.1), (1.3), (1.10)).
 
 Two forms of every conversion live here:
 
@@ -8,7 +8,7 @@ Two forms of every conversion live here:
 All the digital parts follow one rule, ``value = (raw - zero) / lsb_per_unit``; the
 sensitivities and zero counts are design constants (``models/design.toml`` picks the
 range or resolution), so they appear as constants in the expressions, not as
-parameters. The device calibrates on raw counts and converts afterwards (SYSTEM.md 4),
+parameters. The device calibrates on raw counts and converts afterwards (docs/device.md 4),
 so the accelerometer and gyroscope blocks are normally fed calibrated counts.
 
 Unit strings used in :attr:`Block.units`: ``count``, ``g``, ``m/s^2``, ``dps``,
@@ -54,7 +54,7 @@ def analog_to_unit(
 
 
 def digital_to_unit(raw: npt.ArrayLike, zero: float, lsb_per_unit: float) -> FloatArray:
-    """Digital sensor: ``value = (raw - zero) / lsb_per_unit`` (SYSTEM.md 4.1)."""
+    """Digital sensor: ``value = (raw - zero) / lsb_per_unit`` (docs/device.md 4.1)."""
     if lsb_per_unit == 0.0:
         raise ModelError("digital_to_unit: lsb_per_unit = 0: expected a non-zero value")
     return (np.asarray(raw, dtype=float) - zero) / lsb_per_unit
@@ -195,5 +195,5 @@ def bm_to_ut(design: Design) -> Block:
 
 
 def blocks(design: Design) -> list[Block]:
-    """The unit-conversion blocks of SYSTEM.md 4.1, in pipeline order."""
+    """The unit-conversion blocks of docs/device.md 4.1, in pipeline order."""
     return [accel_to_g(design), gyro_to_dps(design), mmc_to_gauss(design), bm_to_ut(design)]

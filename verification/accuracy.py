@@ -1,4 +1,4 @@
-"""Accuracy of the device's outputs on its own tests (SYSTEM.md 5), at L0 and L1.
+"""Accuracy of the device's outputs on its own tests (docs/device.md 5), at L0 and L1.
 
 For each of the original's turntable tests, simulated by a bundled scenario, the
 outputs the original looked at are compared with the plant's truth over the test
@@ -10,10 +10,10 @@ segments (every segment but the calibration batches: ``still``, ``cal_turn`` and
   to the twin by the codegen tests.
 
 Errors are in degrees: the wrap-aware ``measured - truth`` for azimuths, the plain
-difference for the tilt. Azimuths are in the device convention (SYSTEM.md 4.7,
+difference for the tilt. Azimuths are in the device convention (docs/device.md 4.7,
 north = 180, clockwise; ``design.output.azimuth_convention``) on both sides.
 
-Beside them, the original's metric (SYSTEM.md 5): the relative deviation
+Beside them, the original's metric (docs/device.md 5): the relative deviation
 ``(measured - set) / set * 100 %`` at each set angle, the dwell samples averaged
 per set angle. Set headings are expressed in the device convention, as the
 original's turntable marks were read against its own output: compass 0 (north) is
@@ -53,10 +53,10 @@ from numpy.typing import NDArray
 
 FloatArray = NDArray[np.float64]
 
-#: the original's turntable tests about z (SYSTEM.md 5), as bundled scenarios
+#: the original's turntable tests about z (docs/device.md 5), as bundled scenarios
 AZIMUTH_TESTS = ("slow_two_turns", "set_angles", "gyro_1p5_turns", "fast_turn")
 #: the turntable stood on edge: azimuths are undefined there (the flat-board
-#: compass (2.12) needs the board in the x-y plane, SYSTEM.md 4.7)
+#: compass (2.12) needs the board in the x-y plane, docs/device.md 4.7)
 TILT_TESTS = ("tilt_edge_turn", "set_tilts")
 ALL_TESTS = AZIMUTH_TESTS + TILT_TESTS
 
@@ -95,7 +95,7 @@ TEST_OUTPUTS: dict[str, tuple[str, ...]] = {
     **{t: ("tilt",) for t in TILT_TESTS},
 }
 
-#: the original's relative deviations (SYSTEM.md 5): output -> (max %, mean %)
+#: the original's relative deviations (docs/device.md 5): output -> (max %, mean %)
 ORIGINAL_RELATIVE_PCT: dict[str, tuple[float, float]] = {
     "mmc": (12.0, 2.6),
     "bm": (-85.0, -5.5),
@@ -162,7 +162,7 @@ def error_stats(
 
 @dataclass(frozen=True)
 class RelativeDeviation:
-    """The original's metric at each set angle of one test (SYSTEM.md 5).
+    """The original's metric at each set angle of one test (docs/device.md 5).
 
     ``max_pct`` is the signed deviation of largest magnitude (the original's
     table keeps the sign: BM -85 %), ``mean_pct`` the signed mean,
@@ -561,7 +561,7 @@ def accuracy_report(
                 val = rep.row(test, tgt.output, level).stats.metric(tgt.metric)
                 rep.targets.append(TargetCheck(tgt, level, test, val))
     rep.notes.append(
-        f"azimuths in the {conv!r} convention (SYSTEM.md 4.7: north = 180, east = 270, "
+        f"azimuths in the {conv!r} convention (docs/device.md 4.7: north = 180, east = 270, "
         "clockwise); set headings converted to it (compass 0 -> set 180)"
     )
     skipped = sorted({s for r in rep.relative for s in r.deviation.skipped_deg})
@@ -665,7 +665,7 @@ def format_table(report: Report) -> str:
                 cells += [_f(r.rezeroed.max_deg) if r.rezeroed else "" for r in rs]
             rows.append(cells)
     out = [
-        f"Accuracy on the device's tests (SYSTEM.md 5); |error| in deg against the truth "
+        f"Accuracy on the device's tests (docs/device.md 5); |error| in deg against the truth "
         f"over the test segments (calibration segments excluded); filter crossover "
         f"{report.design_crossover_hz:g} Hz, {report.design_discretisation}. "
         "L0 = float model, L1 = generated fixed-point code (twin = C).",

@@ -1,10 +1,10 @@
 """Run the device's signal flow (models/system.py) over a plant run at one level.
 
-The same runner drives every level of ARCHITECTURE.md's table: L1 (the Python
-twin) and L2 (the generated C through ctypes) step each instance on raw integers;
-L0 (the CasADi float model) is evaluated block by block on the *same* inputs as
-L1, converted to real values, so each block's quantisation error is measured on
-its own, against the bound generated/manifest.json states.
+The same runner drives every level of docs/architecture.md, "Levels and what each
+proves": L1 (the Python twin) and L2 (the generated C through ctypes) step each
+instance on raw integers; L0 (the CasADi float model) is evaluated block by block on
+the *same* inputs as L1, converted to real values, so each block's quantisation error
+is measured on its own, against the bound generated/manifest.json states.
 
 The device's order is kept: the IMU accumulators run over the first
 ``sampling.calibration_samples`` samples of the run's ``still`` segment, the

@@ -12,7 +12,7 @@ Peers (float, host side):
   100 Hz, nearly the magnetometer alone);
 * ``ahrs_mahony``: ``ahrs.filters.Mahony``, the non-linear complementary filter
   with proportional and integral gains (the integral part estimates the gyro bias;
-  SYSTEM.md 4.8 names it without implementing it), library gains k_P = 1, k_I = 0.3.
+  docs/device.md 4.8 names it without implementing it), library gains k_P = 1, k_I = 0.3.
 
 Inputs: the raw counts calibrated with the float model's own calibration
 (``FloatRun.calibration``: IMU offsets (1.4)(1.8), MMC hard iron (1.11) and

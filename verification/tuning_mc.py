@@ -3,7 +3,7 @@
 Each task is one (scenario, seed): the plant (models/plant, with the magnetic
 disturbance of design.toml [disturbance] on the test segments), the float model
 (models/pipeline.py) for the gyro z rate and the MMC azimuth, then the filter
-(SYSTEM.md 4.8, the step of models/complementary.py) for every crossover of the
+(docs/device.md 4.8, the step of models/complementary.py) for every crossover of the
 grid at once. The objective is the RMS heading error of the filter against the
 truth, pooled over the test samples of every run (calibration segments excluded,
 as in verification/accuracy.py).

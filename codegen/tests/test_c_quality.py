@@ -1,4 +1,4 @@
-"""C quality gates on the generated code (ARCHITECTURE.md, "Fixed-point rules").
+"""C quality gates on the generated code (docs/architecture.md, "Fixed-point rules").
 
 On a fresh export of the current generator (written to a temporary folder):
 

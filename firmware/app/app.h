@@ -2,7 +2,7 @@
  * app.h - the application entry points (both targets' main():
  *   hal_init(); app_init(); for (;;) app_poll();).
  *
- * Start-up (SYSTEM.md 3.1): sensors on and initialised, the sample timer at
+ * Start-up (docs/device.md 3.1): sensors on and initialised, the sample timer at
  * 100 Hz, the EEPROM log opened, the stored calibration loaded (defaults
  * from generated/inc_defaults.h when absent or corrupt). Then
  *   USB attached -> terminal (app_terminal.h, app_cmd.h): a banner says

@@ -1,15 +1,15 @@
 /*
  * app_battery.h - battery voltage, low-battery decision, charger state.
  *
- * The battery reaches the ADC through the divider R8/R10 (SYSTEM.md 2):
+ * The battery reaches the ADC through the divider R8/R10 (docs/device.md 2):
  *   V_adc = V_bat * R10 / (R8 + R10),  V_bat = V_adc * APP_BATTERY_DIVIDER_RATIO.
- * SYSTEM.md does not give the resistor values. The ratio must be above
+ * docs/device.md 2 does not give the resistor values. The ratio must be above
  * 4.26 V / 3.3 V = 1.29 for a full cell to stay inside the 3.3 V ADC range;
  * APP_BATTERY_DIVIDER_NUM / _DEN = 2 / 1 assumes R8 = R10 (unconfirmed:
  * read R8 and R10 off the board and change only this constant).
  * The ADC is 12-bit with full scale = the 3.3 V reference (hal.h):
  *   V_bat_mV = adc * 3300 * NUM / (4095 * DEN), integer arithmetic.
- * Low battery: below APP_BATTERY_LOW_MV (3.0 V, SYSTEM.md 2) for
+ * Low battery: below APP_BATTERY_LOW_MV (3.0 V, docs/device.md 2) for
  * APP_BATTERY_LOW_CONFIRM consecutive checks (one check per
  * APP_BATTERY_CHECK_MS), so one noisy conversion does not switch off.
  */

@@ -1,5 +1,5 @@
 /*
- * app_cmd.h - the terminal commands (SYSTEM.md 3.2), run a sample at a time.
+ * app_cmd.h - the terminal commands (docs/device.md 3.2), run a sample at a time.
  *
  * Output of every command (lines end "\r\n"):
  *   BEGIN <letter> <name> samples=500        (streams: "stream stop=<letter>")

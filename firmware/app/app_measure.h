@@ -1,5 +1,5 @@
 /*
- * app_measure.h - battery operation (SYSTEM.md 3.1, 3.3).
+ * app_measure.h - battery operation (docs/device.md 3.1, 3.3).
  *
  * Start: the gyro offsets are calibrated at rest over APP_CMD_BATCH_SAMPLES
  * samples (1.8) while the green LED blinks (APP_MEASURE_BLINK_MS); these

@@ -1,5 +1,5 @@
 /*
- * app_modes.h - the battery-mode button and LED state machine (SYSTEM.md 3.3).
+ * app_modes.h - the battery-mode button and LED state machine (docs/device.md 3.3).
  *
  * compass (green) -> gyro azimuth (red) -> tilt (blue) -> compass ...
  * The raw button level is debounced in time: a level counts only after it

@@ -5,7 +5,7 @@
  *   - A command is one letter on a line of its own; a line ends at CR or LF
  *     (CRLF, LFCR and empty lines are ignored). Spaces and tabs around the
  *     letter are ignored.
- *   - Commands: a..p as SYSTEM.md 3.2, plus
+ *   - Commands: a..p as docs/device.md 3.2, plus
  *       s  print the stored calibration (and where the values in use come from)
  *       r  reset the stored calibration (both EEPROM slots invalidated) and use
  *          the generated defaults

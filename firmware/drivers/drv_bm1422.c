@@ -1,7 +1,7 @@
 /*
  * drv_bm1422.c - ROHM BM1422AGMV over I2C with its DRDY pin, 14-bit mode.
  *
- * Every address and bit below is from SENSORS.md, "ROHM BM1422AGMV"; the
+ * Every address and bit below is from docs/parts.md, "ROHM BM1422AGMV"; the
  * start-up follows the vendor's sequence listed there.
  */
 #include "drv_bm1422.h"
@@ -42,7 +42,7 @@
 #define BM_MEAS_POLLS (BM_MEAS_TIMEOUT_US / BM_POLL_US)
 
 /* 14-bit output limit. Unconfirmed: the datasheet's exact clip value is not in
- * SENSORS.md; the plant model clips at +-(2^13 - 1). */
+ * docs/parts.md; the plant model clips at +-(2^13 - 1). */
 #define BM_RAW_LIMIT_14BIT 8191
 
 /* Stuck-data check: consecutive measurements with all three axes identical. */

@@ -1,7 +1,7 @@
 /*
  * drv_bm1422.h - ROHM BM1422AGMV magnetometer (I2C, DRDY pin), 14-bit mode.
  *
- * Register facts: SENSORS.md, "ROHM BM1422AGMV".
+ * Register facts: docs/parts.md, "ROHM BM1422AGMV".
  */
 #ifndef DRV_BM1422_H
 #define DRV_BM1422_H

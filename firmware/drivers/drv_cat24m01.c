@@ -1,7 +1,7 @@
 /*
  * drv_cat24m01.c - onsemi CAT24M01 1-Mbit I2C EEPROM.
  *
- * SENSORS.md, "onsemi CAT24M01": 512 pages of 256 bytes, a page write wraps
+ * docs/parts.md, "onsemi CAT24M01": 512 pages of 256 bytes, a page write wraps
  * inside its page, the device address byte is 1 0 1 0 A2 A1 a16 R/W, then
  * address bits 15..8 and 7..0. A write is finished by acknowledge polling:
  * the part does not acknowledge its address while its write cycle runs, so
@@ -26,7 +26,7 @@
 /* Acknowledge polling bound. Each poll is one address byte on the bus
  * (9 clocks plus start/stop): about 27 us at 400 kHz, so 1000 polls last at
  * least about 27 ms at 400 kHz (11 ms at 1 MHz), well above the write cycle of
- * about 5 ms (unconfirmed, SENSORS.md). */
+ * about 5 ms (unconfirmed, docs/parts.md). */
 #define DRV_CAT24M01_ACK_POLL_MAX 1000U
 
 /* Reads are split where address bit 16 (in the device address) changes. */

@@ -2,7 +2,7 @@
  * drv_cat24m01.h - onsemi CAT24M01 1-Mbit I2C EEPROM.
  *
  * 131,072 bytes in 512 pages of 256; address bit 16 travels in the device
- * address byte (SENSORS.md, "onsemi CAT24M01"). Writes end with acknowledge
+ * address byte (docs/parts.md, "onsemi CAT24M01"). Writes end with acknowledge
  * polling, never a fixed delay.
  */
 #ifndef DRV_CAT24M01_H

@@ -1,7 +1,7 @@
 /*
  * drv_iim42652.c - TDK InvenSense IIM-42652 over SPI, register level.
  *
- * Every address and bit below is from SENSORS.md, "TDK InvenSense IIM-42652".
+ * Every address and bit below is from docs/parts.md, "TDK InvenSense IIM-42652".
  * SPI framing: first byte = R/W (bit 7, 1 = read) + address; the part
  * auto-increments the address in a burst.
  */
@@ -55,7 +55,7 @@
 
 /* Stuck-data check: this many consecutive reads with every accel and gyro
  * axis bit-identical are reported as DRV_ERR_STUCK. At the typical noise
- * (SENSORS.md: accel 70 ug/sqrt(Hz) gives several counts RMS at 100 Hz),
+ * (docs/parts.md: accel 70 ug/sqrt(Hz) gives several counts RMS at 100 Hz),
  * even one repeat of all six axes is rare. */
 #define IIM_STUCK_REPEATS 8U
 
@@ -91,7 +91,7 @@ static drv_status_t iim_read(uint8_t reg, uint8_t *out, uint8_t len)
 
 static bool odr_code_supported(uint8_t odr_code)
 {
-    /* The codes SENSORS.md lists: 6 = 1 kHz, 15 = 500 Hz, 7 = 200 Hz,
+    /* The codes docs/parts.md lists: 6 = 1 kHz, 15 = 500 Hz, 7 = 200 Hz,
      * 8 = 100 Hz, 9 = 50 Hz, 10 = 25 Hz, 11 = 12.5 Hz. */
     return odr_code == 6U || (odr_code >= 7U && odr_code <= 11U) || odr_code == 15U;
 }

@@ -1,7 +1,7 @@
 /*
  * drv_iim42652.h - TDK InvenSense IIM-42652 accelerometer + gyroscope (SPI).
  *
- * Register facts: SENSORS.md, "TDK InvenSense IIM-42652".
+ * Register facts: docs/parts.md, "TDK InvenSense IIM-42652".
  */
 #ifndef DRV_IIM42652_H
 #define DRV_IIM42652_H
@@ -18,7 +18,7 @@ typedef struct {
 } drv_iim42652_sample_t;
 
 /* Soft reset, check WHO_AM_I (0x6F: DRV_ERR_IDENTITY otherwise), set the
- * full scales (FS_SEL codes of SENSORS.md) and the ODR code for both sensors,
+ * full scales (FS_SEL codes of docs/parts.md) and the ODR code for both sensors,
  * route data ready to INT1, turn accel and gyro on in low-noise mode. */
 drv_status_t drv_iim42652_init(uint8_t accel_fs_sel, uint8_t gyro_fs_sel, uint8_t odr_code);
 /* INT_STATUS DATA_RDY_INT (clears on read). */

@@ -1,7 +1,7 @@
 /*
  * drv_mmc5633.c - MEMSIC MMC5633NJL over I2C, 16-bit mode, register level.
  *
- * Every address and bit below is from SENSORS.md, "MEMSIC MMC5633NJL";
+ * Every address and bit below is from docs/parts.md, "MEMSIC MMC5633NJL";
  * the facts marked unconfirmed there keep their mark here, one constant each.
  */
 #include "drv_mmc5633.h"
@@ -22,7 +22,7 @@
 #define MMC_REG_CTRL1 0x1CU /* Internal Control 1 */
 #define MMC_REG_PRODUCT_ID 0x39U
 
-/* Product ID value. Unconfirmed (SENSORS.md). */
+/* Product ID value. Unconfirmed (docs/parts.md). */
 #define MMC_PRODUCT_ID_VALUE 0x10U
 /* STATUS1 Meas_M_done. Unconfirmed: one public driver has bits 6/7 swapped. */
 #define MMC_STATUS1_MEAS_M_DONE 0x40U
@@ -38,7 +38,7 @@
 
 /* SET/RESET: "at least 1 ms before the next operation". */
 #define MMC_SET_RESET_WAIT_US 1000U
-/* Wait after SW_RESET. Unconfirmed: not in SENSORS.md; a public MMC5603 driver
+/* Wait after SW_RESET. Unconfirmed: not in docs/parts.md; a public MMC5603 driver
  * waits 20 ms. Only at start-up. */
 #define MMC_SW_RESET_WAIT_US 20000U
 

@@ -1,7 +1,7 @@
 /*
  * drv_mmc5633.h - MEMSIC MMC5633NJL magnetometer (I2C), 16-bit mode.
  *
- * Register facts: SENSORS.md, "MEMSIC MMC5633NJL".
+ * Register facts: docs/parts.md, "MEMSIC MMC5633NJL".
  */
 #ifndef DRV_MMC5633_H
 #define DRV_MMC5633_H

@@ -3,7 +3,7 @@
 Frames
 ------
 - **World** frame ENU: x east, y north, z up.
-- **Body** frame: the PCB's x/y/z axes, shared by all sensors (SYSTEM.md 2),
+- **Body** frame: the PCB's x/y/z axes, shared by all sensors (docs/device.md 2),
   z up when the board lies flat.
 
 Orientation
@@ -19,7 +19,7 @@ and ``Rx``, ``Ry``, ``Rz`` are the usual right-handed active rotations.
 
 Truth outputs: azimuth = ``h`` wrapped to [0, 360) (compass convention, north
 = 0, east = 90); tilt = ``degrees(arccos(R[2, 2]))`` in 0..180, the angle of
-body z from world up (SYSTEM.md 4.5, (2.7)).
+body z from world up (docs/device.md 4.5, (2.7)).
 
 The board rotates about its own centre, so there is no linear acceleration: the
 accelerometer's specific force is ``f_b = R^T @ (0, 0, +1)`` in g (flat board

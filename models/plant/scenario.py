@@ -20,7 +20,7 @@ A scenario lives in ``verification/scenarios/<name>.toml``::
 
 Segment kinds and keys are documented in :mod:`inclino.models.plant.motion`.
 Labels the float pipeline relies on: ``"still"`` marks the gyro/accel offset
-calibration batch (board flat and at rest, SYSTEM.md 4.2), ``"cal_turn"`` the
+calibration batch (board flat and at rest, docs/device.md 4.2), ``"cal_turn"`` the
 magnetometer calibration batch (a 360 deg turn, 4.3/4.4); any other label is
 test data.
 

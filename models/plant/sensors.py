@@ -1,6 +1,6 @@
 """Sensor models: truth motion -> raw integer counts as the parts deliver them.
 
-Frames: all sensors measure in the body frame (the PCB's x/y/z, SYSTEM.md 2);
+Frames: all sensors measure in the body frame (the PCB's x/y/z, docs/device.md 2);
 see :mod:`inclino.models.plant.motion` for the world frame (ENU) and ``R``.
 The Earth field in the world frame is ``m_w = (0, H, -V)`` (points north and
 down in the northern hemisphere), seen in the body as ``m_b = R^T m_w``.
@@ -50,13 +50,13 @@ Mat3 = tuple[Vec3, Vec3, Vec3]
 IDENTITY3: Mat3 = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
 ZERO3: Vec3 = (0.0, 0.0, 0.0)
 
-#: IIM-42652 accel noise density, typical [g/sqrt(Hz)] (SENSORS.md: 70 ug/sqrt(Hz))
+#: IIM-42652 accel noise density, typical [g/sqrt(Hz)] (docs/parts.md: 70 ug/sqrt(Hz))
 IIM42652_ACCEL_NOISE_G_RTHZ = 70e-6
-#: IIM-42652 gyro noise density, typical [dps/sqrt(Hz)] (SENSORS.md)
+#: IIM-42652 gyro noise density, typical [dps/sqrt(Hz)] (docs/parts.md)
 IIM42652_GYRO_NOISE_DPS_RTHZ = 0.0038
-#: MMC5633NJL noise, RMS per axis [G] (SENSORS.md: 2 mG RMS)
+#: MMC5633NJL noise, RMS per axis [G] (docs/parts.md: 2 mG RMS)
 MMC5633_NOISE_G_RMS = 2e-3
-#: BM1422AGMV noise, RMS per axis [uT]. ASSUMED: not in SENSORS.md; the
+#: BM1422AGMV noise, RMS per axis [uT]. ASSUMED: not in docs/parts.md; the
 #: order of a few counts at 24 LSB/uT.
 BM1422_NOISE_UT_RMS_ASSUMED = 0.3
 #: IMU raw range (int16 registers)
@@ -67,7 +67,7 @@ INT16_MIN, INT16_MAX = -32768, 32767
 class ImuErrors:
     """IIM-42652 error parameters (accel in g, gyro in deg/s).
 
-    Defaults: typical noise densities from SENSORS.md and plausible part-to-part
+    Defaults: typical noise densities from docs/parts.md and plausible part-to-part
     errors; the accel z bias of +4.6 mg is the original's about +76 counts at
     16384 LSB/g (its flat z read about 16460). Misalignment matrices act as
     ``v' = M @ v`` (identity = aligned); scale errors as ``v' = (1 + e) v``.

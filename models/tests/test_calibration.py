@@ -87,7 +87,7 @@ def test_gravity_axis_reads_plus_1_g_after_calibration(axis):
 
 
 def test_original_device_z_offset_is_mean_minus_16384():
-    # SENSORS.md: at +-2 g the original's z read about 16,460 counts at rest.
+    # docs/parts.md: at +-2 g the original's z read about 16,460 counts at rest.
     samples = np.tile([0.0, 0.0, 16460.0], (500, 1))
     assert calibration.accel_offsets(samples, DESIGN)[2] == pytest.approx(76.0)
 

@@ -1,4 +1,4 @@
-"""Unit conversions (SYSTEM.md 4.1): hand-derived vectors, blocks equal numpy."""
+"""Unit conversions (docs/device.md 4.1): hand-derived vectors, blocks equal numpy."""
 
 from __future__ import annotations
 

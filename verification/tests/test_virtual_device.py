@@ -366,7 +366,7 @@ def test_f_g_bm_calibration_follows_the_scenario_bm_errors(session):
     1.8 deg at the 487-count horizontal field), and 14 counts of 487 = 0.03
     for the scales."""
     d = load_design()
-    lsb = 24.0  # SENSORS.md: 14-bit 24 LSB/uT
+    lsb = 24.0  # docs/parts.md: 14-bit 24 LSB/uT
     v_ut = d.earth_field.total_ut * math.sin(math.radians(d.earth_field.inclination_deg))
     truth = (BM_HARD_IRON_UT[0] * lsb, BM_HARD_IRON_UT[1] * lsb,
              (BM_HARD_IRON_UT[2] - BM_SOFT_DIAG[2] * v_ut) * lsb)
@@ -381,7 +381,7 @@ def test_f_g_bm_calibration_follows_the_scenario_bm_errors(session):
 
 
 def _device_azimuth(heading_deg: float) -> float:
-    """The device's convention (SYSTEM.md 4.7): north = 180, east = 270."""
+    """The device's convention (docs/device.md 4.7): north = 180, east = 270."""
     return (heading_deg + 180.0) % 360.0
 
 
@@ -507,7 +507,7 @@ def _leds(st: dict[str, int]) -> tuple[int, int, int]:
 
 
 def test_battery_mode_button_low_battery_and_usb_wake(device, scenarios, tmp_path):
-    """SYSTEM.md 3.1/3.3 through the host controls: on battery the device starts
+    """docs/device.md 3.1/3.3 through the host controls: on battery the device starts
     the compass (green); the button cycles gyro azimuth (red), tilt (blue),
     compass; under 3.0 V it turns the sensors off and sleeps; USB wakes it into
     the terminal, where `o` shows the records logged on battery. The tilt

@@ -1,7 +1,7 @@
 /*
  * sim_bm1422.c - simulated ROHM BM1422AGMV (I2C + DRDY pin), register level.
  *
- * Modelled (SENSORS.md): register pointer + auto-increment; WIA 0x41; CNTL1
+ * Modelled (docs/parts.md): register pointer + auto-increment; WIA 0x41; CNTL1
  * (PC1 power, OUT_BIT 14/12-bit, FS1 single measurement; 1 ms after power-on
  * before the next access); CNTL4 (0x5C/0x5D) write releases the reset, before
  * which FORCE does nothing; CNTL2 DREN / DRP for the DRDY pin; CNTL3 FORCE

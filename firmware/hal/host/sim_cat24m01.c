@@ -1,7 +1,7 @@
 /*
  * sim_cat24m01.c - simulated onsemi CAT24M01 1-Mbit I2C EEPROM.
  *
- * Modelled (SENSORS.md): 131,072 bytes in pages of 256; device address
+ * Modelled (docs/parts.md): 131,072 bytes in pages of 256; device address
  * 1 0 1 0 A2 A1 a16 (A2 = A1 = 0), then address bits 15..8, 7..0; data bytes
  * of a write go into the page buffer at (offset + i) mod 256, so a write
  * running past the page end wraps to the start of the same page; the write

@@ -2,7 +2,7 @@
  * sim_devices.h - register-level simulated parts behind the host HAL.
  *
  * Internal to firmware/hal/host: hal_host.c routes each bus transfer to one of
- * these. Each part re-states the SENSORS.md facts on its own side (addresses,
+ * these. Each part re-states the docs/parts.md facts on its own side (addresses,
  * registers, bits), independent of the drivers, so that a driver that gets a
  * fact wrong fails against its part. Times are simulated nanoseconds.
  */
@@ -57,7 +57,7 @@ uint8_t sim_bm_peek(uint8_t reg);
 #define SIM_EEPROM_ADDR7_BASE 0x50U /* 1010 A2 A1 a16, A2 = A1 = 0 on the board */
 #define SIM_EEPROM_SIZE 131072UL
 #define SIM_EEPROM_PAGE 256U
-/* Write cycle: about 5 ms max (SENSORS.md, unconfirmed); the simulation takes
+/* Write cycle: about 5 ms max (docs/parts.md, unconfirmed); the simulation takes
  * the maximum so that acknowledge polling is exercised at its longest. */
 #define SIM_EEPROM_WRITE_CYCLE_NS 5000000ULL
 bool sim_eeprom_claims(uint8_t addr7);

@@ -1,7 +1,7 @@
 /*
  * sim_iim42652.c - simulated TDK InvenSense IIM-42652 (SPI), register level.
  *
- * Modelled (SENSORS.md): SPI framing (byte 0 = R/W bit 7 + address, then a
+ * Modelled (docs/parts.md): SPI framing (byte 0 = R/W bit 7 + address, then a
  * burst with auto-increment), REG_BANK_SEL in every bank (banks 1..4 hold
  * plain storage), WHO_AM_I, DEVICE_CONFIG soft reset (1 ms busy: reads give 0,
  * writes are lost), PWR_MGMT0 (data only in a non-off mode; 200 us without

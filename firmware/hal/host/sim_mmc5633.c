@@ -1,7 +1,7 @@
 /*
  * sim_mmc5633.c - simulated MEMSIC MMC5633NJL (I2C), register level.
  *
- * Modelled (SENSORS.md): a register pointer set by the first written byte,
+ * Modelled (docs/parts.md): a register pointer set by the first written byte,
  * auto-increment on reads and writes; product ID 0x39; Internal Control 0
  * (TM_M starts a measurement that takes the BW time of Internal Control 1,
  * then sets Meas_M_done in STATUS1 and latches the outputs; SET/RESET; the

@@ -2,7 +2,7 @@
  * hal_pic24_pins.h - which PIC24FJ64GU202 pin does what: the one place.
  *
  * THIS MUST MATCH THE BOARD'S SCHEMATIC. The schematic is not part of the
- * specification (SYSTEM.md section 2 names the parts and buses, not the MCU
+ * specification (docs/device.md 2 names the parts and buses, not the MCU
  * pins), so the assignment below is a plausible one chosen for the 28-pin
  * SPDIP/SSOP/SOIC package (pin numbers are SPDIP numbers; the QFN numbers
  * differ, the port bits do not). Check every line against the real board and
