@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 import inclino
+from inclino.paths import repo_relative
 
 Add = Callable[[str, Callable[[argparse.Namespace], int], str], argparse.ArgumentParser]
 
@@ -144,7 +145,7 @@ def cmd_tune(args: argparse.Namespace) -> int:
             "executor": res.executor,
             "discretisation": d.filter.discretisation,
             "sample_rate_hz": d.sampling.sample_rate_hz,
-            "design_file": str(design_path),
+            "design_file": repo_relative(design_path),
         }
         p = Path(args.json)
         p.parent.mkdir(parents=True, exist_ok=True)

@@ -24,6 +24,7 @@ from inclino.codegen.generate import export
 from inclino.models.design import Design
 
 import inclino
+from inclino.paths import repo_relative
 
 from . import report_figures as figs
 from .report_data import (
@@ -133,7 +134,7 @@ def collect(
     notes = []
     if not fixed.design_matches:
         notes.append("generated/manifest.json was generated from another design file than "
-                     f"{design.source}: run `inclino generate`")
+                     f"{repo_relative(design.source)}: run `inclino generate`")
     return ReportData(design, git_revision(), quick, device_facts(design), graph,
                       raw_channel_summary(design), blocks, flt, tune, _tune_note(tune_json),
                       cal, acc, peers, dict(runs), fixed, cost, ver, notes)
@@ -165,6 +166,7 @@ def _environment() -> jinja2.Environment:
         lstrip_blocks=True,
     )
     env.filters["num"] = _num
+    env.filters["repo_path"] = repo_relative
     env.filters["fixed"] = _fixed
     return env
 

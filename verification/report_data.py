@@ -45,6 +45,7 @@ from inclino.models.system import FreeParameter, raw_sources, system
 from numpy.typing import NDArray
 
 import inclino
+from inclino.paths import repo_relative
 
 FloatArray = NDArray[np.float64]
 
@@ -166,7 +167,7 @@ def device_facts(design: Design) -> list[tuple[str, str]]:
     d = design
     c = design_coefficients(d)
     return [
-        ("design file", f"{d.source} (sha256 {d.sha256[:16]}...)"),
+        ("design file", f"{repo_relative(d.source)} (sha256 {d.sha256[:16]}...)"),
         ("sample rate", f"{d.sampling.sample_rate_hz:g} Hz (dt = {d.sampling.dt_s:g} s)"),
         ("calibration batch", f"{d.sampling.calibration_samples} samples"),
         ("accelerometer", f"IIM-42652 +-{d.accel.full_scale_g} g, {d.accel.lsb_per_g:g} LSB/g"),
@@ -389,7 +390,7 @@ def load_tune_json(path: Path) -> TuneData:
     if not isinstance(data["disturbance"], dict):
         raise ReportError(f"{where}: key 'disturbance': expected an object")
     seeds = data["seeds"] if isinstance(data["seeds"], list) else [data["seeds"]]
-    return TuneData(where, lists["crossovers_hz"], lists["analytic_rms_deg"],
+    return TuneData(repo_relative(path), lists["crossovers_hz"], lists["analytic_rms_deg"],
                     lists["simulated_rms_deg"], nums, [str(s) for s in data["scenarios"]],
                     seeds, dict(data["disturbance"]))
 
@@ -574,8 +575,8 @@ def load_manifest(path: Path, design: Design) -> FixedPointDoc:
                                              None if eb is None else float(eb), note))
         except (KeyError, TypeError, ValueError, IndexError) as exc:
             raise ReportError(f"{path}: blocks[{i}]: missing or bad field ({exc})") from None
-    return FixedPointDoc(str(path), m["design_sha256"] == design.sha256, m["design_sha256"],
-                         m["inputs_sha256"], rows, blocks, dict(m["kernels"]),
+    return FixedPointDoc(repo_relative(path), m["design_sha256"] == design.sha256,
+                         m["design_sha256"], m["inputs_sha256"], rows, blocks, dict(m["kernels"]),
                          dict(m["error_targets"]), list(m.get("warnings", [])))
 
 
@@ -658,7 +659,7 @@ def load_verify_json(path: Path, fixed: FixedPointDoc | None = None) -> VerifyDo
             float(worst["max_error"]), worst["worst_output"], worst["scenario"],
             bounds.get((name, worst["worst_output"])), all(r["ok"] for r in rs)))
     fails = [f for r in data for f in r["failures"]]
-    return VerifyDoc(str(path), sorted({r["scenario"] for r in data}), len(data),
+    return VerifyDoc(repo_relative(path), sorted({r["scenario"] for r in data}), len(data),
                      sum(not r["ok"] for r in data), out, fails,
                      any(r["l2_l3"] is not None for r in data),
                      sum(r["l1_l2"] is True for r in data),

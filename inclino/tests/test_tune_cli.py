@@ -12,6 +12,7 @@ from inclino.models.design import DEFAULT_DESIGN_PATH
 
 from inclino import REPO_ROOT
 from inclino.cli import main
+from inclino.paths import absolute_paths_in
 
 KEYS = ("crossovers_hz", "analytic_rms_deg", "simulated_rms_deg", "analytic_optimum_hz",
         "analytic_optimum_rms_deg", "simulated_optimum_hz", "simulated_optimum_rms_deg",
@@ -47,6 +48,9 @@ def test_tune_writes_json_and_dry_run_keeps_the_file(design_copy, tmp_path, caps
     assert data["chosen_hz"] == 0.05 and data["seeds"] == [0]
     assert data["scenarios"] == ["gyro_1p5_turns"]
     assert data["disturbance"] == {"heading_rms_deg": 0.5, "corner_hz": 0.05}
+    # the design copy lies outside the repository: named, not located
+    assert data["design_file"] == "design.toml (outside the repository)"
+    assert absolute_paths_in(out.read_bytes()) == []
     text = capsys.readouterr().out
     assert "analytic optimum" in text and "simulated optimum" in text and "dry run" in text
 

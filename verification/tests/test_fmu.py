@@ -28,6 +28,7 @@ from inclino.verification.fmu_slave import IntPort, RealPort, Slave
 from inclino.verification.levels import run_chain
 
 import inclino
+from inclino.paths import absolute_paths_in
 
 pytestmark = pytest.mark.skipif(
     shutil.which("cmake") is None or shutil.which("gcc") is None,
@@ -96,6 +97,21 @@ def test_controller_fmu_is_a_source_fmu_with_a_binary(controller):
     # the FMI headers are fmpy's, not shipped in the FMU nor kept in the repository
     assert not any(n.endswith("fmi2Functions.h") for n in names)
     assert not list((inclino.REPO_ROOT / "templates").rglob("fmi2*.h"))
+
+
+def _zip_absolute_paths(path: Path) -> list[str]:
+    import zipfile
+
+    with zipfile.ZipFile(path) as z:
+        return [f"{path.name}/{n}: {hit}" for n in z.namelist()
+                for hit in absolute_paths_in(z.read(n))]
+
+
+def test_fmus_name_no_absolute_path_of_the_building_machine(controller, controller3, plant_fmu):
+    # model descriptions, wrapper sources, resources and binaries alike (docs/architecture.md,
+    # "Interfaces"): the FMUs are built under a temporary folder, so one would show
+    for fmu in (controller, controller3, plant_fmu("smoke")):
+        assert _zip_absolute_paths(fmu) == []
 
 
 @pytest.mark.parametrize("scenario", SHORT)
@@ -285,6 +301,8 @@ def test_cosim_command_writes_the_run_and_both_checks_pass(tmp_path):
 
     ssd = read_ssd(str(tmp_path / "fmu" / "cosim_smoke.ssp"))  # fmpy checks the SSP schema
     assert len(ssd.system.connections) == 12
+    # the SSP (its SystemStructure.ssd and both FMUs) names no path of this machine
+    assert _zip_absolute_paths(tmp_path / "fmu" / "cosim_smoke.ssp") == []
 
 
 # --- the FMI 3.0 variant of the controller ---

@@ -38,6 +38,7 @@ from inclino.verification.report_data import (
 
 import inclino
 from inclino.cli import main
+from inclino.paths import absolute_paths_in
 
 HAVE_CHROMIUM = chromium.find_chromium() is not None
 NEEDS_CHROMIUM = pytest.mark.skipif(
@@ -259,6 +260,18 @@ def test_page_is_self_contained_and_holds_every_section(built):
     assert 'alt="tune"' in html
     assert f"{built['tune']['chosen_hz']:.5g}" in html
     assert "not supplied" not in html
+
+
+def test_page_and_verify_json_name_files_relative_to_the_repository(built):
+    # built under a temporary folder from the repository's design: the page names the
+    # design and the manifest from the repository root, the fixture files by their names
+    html = built["out"].html.read_text(encoding="utf-8")
+    assert absolute_paths_in(html) == []
+    assert "<code>models/design.toml</code>" in html
+    assert "<code>generated/manifest.json</code>" in html
+    assert "tune.json (outside the repository)" in html
+    verify_json = built["out"].html.parent.parent / "verify.json"
+    assert absolute_paths_in(verify_json.read_bytes()) == []
 
 
 def test_page_shows_every_block_and_every_manifest_signal(built):
