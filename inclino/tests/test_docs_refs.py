@@ -52,7 +52,7 @@ def _text_files() -> tuple[Path, ...]:
         path
         for path in sorted(ROOT.rglob("*"))
         if path.is_file()
-        and path.suffix in TEXT_SUFFIXES
+        and (path.suffix in TEXT_SUFFIXES or path.name == "Makefile")
         and not _is_skipped(path)
         and path.resolve() != me
     )
