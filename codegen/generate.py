@@ -24,6 +24,7 @@ from inclino.models.system_run import run_system
 import inclino
 
 from . import kernels
+from .chains import render_chains
 from .emit import block_data, defaults_data, environment
 from .formats import lower_instance, signals_of, source_signal
 from .ir import BlockIR, Signal
@@ -142,7 +143,9 @@ def manifest(design: Design, irs: list[BlockIR], insts: list[Instance]) -> dict[
                     for s in ir.params
                 ],
                 "states": [
-                    _signal_json(s) | {"initial": inst.initial_state.get(o, 0.0)}
+                    _signal_json(s)
+                    | {"initial": inst.initial_state.get(o, 0.0)}
+                    | ({"initial_from": inst.initial_from[o]} if o in inst.initial_from else {})
                     for o, s in zip(ir.state_pairs, ir.states, strict=True)
                 ],
                 "outputs": [_signal_json(s) for s in ir.outputs],
@@ -218,8 +221,11 @@ def export(design: Design, progress: Callable[[str], None] | None = None) -> Exp
     files["inc_defaults.c"] = env.get_template("c/inc_defaults.c.j2").render(
         defaults=defaults, **common
     )
+    chain_files, chain_section = render_chains(design, irs, env, common)
+    files.update(chain_files)
     files["manifest.json"] = (
-        json.dumps(manifest(design, irs, insts), indent=2, sort_keys=False) + "\n"
+        json.dumps(manifest(design, irs, insts) | {"chains": chain_section}, indent=2,
+                   sort_keys=False) + "\n"
     )
     return Export(irs, dict(sorted(files.items())))
 

@@ -19,12 +19,14 @@
 #include "inc_mmc_minmax.h" /* running per-axis min and max of magnetometer samples over a turn */
 #include "inc_mmc_hard_iron.h" /* hard-iron offsets = (max + min) / 2 */
 #include "inc_mmc_soft_iron.h" /* per-axis soft-iron scales avg / delta over x, y */
+#include "inc_mmc_hard_iron_apply.h" /* magnetometer hard-iron offset correction cal = new - offset */
 #include "inc_mmc_calibrate.h" /* hard-iron and per-axis soft-iron correction (new - offset) * scale */
 #include "inc_mmc_calibrate_matrix.h" /* hard-iron and soft-iron matrix correction W (m - c) */
 #include "inc_mmc_azimuth.h" /* magnetometer azimuth of a flat board, device convention */
 #include "inc_bm_minmax.h" /* running per-axis min and max of magnetometer samples over a turn */
 #include "inc_bm_hard_iron.h" /* hard-iron offsets = (max + min) / 2 */
 #include "inc_bm_soft_iron.h" /* per-axis soft-iron scales avg / delta over x, y */
+#include "inc_bm_hard_iron_apply.h" /* magnetometer hard-iron offset correction cal = new - offset */
 #include "inc_bm_calibrate.h" /* hard-iron and per-axis soft-iron correction (new - offset) * scale */
 #include "inc_bm_calibrate_matrix.h" /* hard-iron and soft-iron matrix correction W (m - c) */
 #include "inc_bm_azimuth.h" /* magnetometer azimuth of a flat board, device convention */

@@ -26,6 +26,12 @@ const inc_gyro_offset_apply_params_t INC_GYRO_OFFSET_APPLY_DEFAULT_PARAMS = {
     INT32_C(0), /* gz_offset_cnt = 0 */
 };
 
+const inc_mmc_hard_iron_apply_params_t INC_MMC_HARD_IRON_APPLY_DEFAULT_PARAMS = {
+    UINT32_C(2147483648), /* mx_offset_cnt = 32768 */
+    UINT32_C(2147483648), /* my_offset_cnt = 32768 */
+    UINT32_C(2147483648), /* mz_offset_cnt = 32768 */
+};
+
 const inc_mmc_calibrate_params_t INC_MMC_CALIBRATE_DEFAULT_PARAMS = {
     UINT32_C(2147483648), /* offset_x_cnt = 32768 */
     UINT32_C(2147483648), /* offset_y_cnt = 32768 */
@@ -48,6 +54,12 @@ const inc_mmc_calibrate_matrix_params_t INC_MMC_CALIBRATE_MATRIX_DEFAULT_PARAMS 
     (int16_t)0, /* w_20 = 0 */
     (int16_t)0, /* w_21 = 0 */
     (int16_t)8192, /* w_22 = 1 */
+};
+
+const inc_bm_hard_iron_apply_params_t INC_BM_HARD_IRON_APPLY_DEFAULT_PARAMS = {
+    (int16_t)0, /* mx_offset_cnt = 0 */
+    (int16_t)0, /* my_offset_cnt = 0 */
+    (int16_t)0, /* mz_offset_cnt = 0 */
 };
 
 const inc_bm_calibrate_params_t INC_BM_CALIBRATE_DEFAULT_PARAMS = {

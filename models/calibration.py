@@ -479,6 +479,16 @@ def gyro_offset_apply() -> Block:
     return _offset_apply("gyro_offset_apply", "g", "(1.9)", "gyroscope")
 
 
+def mag_hard_iron_apply() -> Block:
+    """(1.12) ``cal_HI = new - offset``: the hard-iron correction alone.
+
+    Inputs ``mx_cnt..``, parameters ``mx_offset_cnt..`` (the (1.11) offsets) ->
+    ``mx_cal_cnt, my_cal_cnt, mz_cal_cnt``: the samples of the device's hard-iron
+    check (commands c, h) and of its soft-iron pass (b, g).
+    """
+    return _offset_apply("mag_hard_iron_apply", "m", "(1.12)", "magnetometer hard-iron")
+
+
 def mag_minmax_accumulate() -> Block:
     """Step of (1.11)/(1.19): running per-axis minimum and maximum.
 
@@ -661,6 +671,7 @@ def blocks(design: Design) -> list[Block]:
         accel_offset_apply(),
         accel_calibrate_apply(),
         gyro_offset_apply(),
+        mag_hard_iron_apply(),
         mag_minmax_accumulate(),
         mag_hard_iron_finalize(),
         mag_soft_iron_finalize("xy"),

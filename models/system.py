@@ -165,10 +165,7 @@ def system(design: Design) -> list[Instance]:
     acal |= {f"scale_{a}": FreeParameter(0.9, 1.1, 1.0, fit="six_position.accel") for a in "xyz"}
     out.append(Instance("accel_calibrate", b["accel_calibrate_apply"], _xyz("a", "raw.accel_{a}"),
                         acal))
-    accel_cal = (
-        "accel_calibrate" if design.calibration.accelerometer == "six_position"
-        else "accel_offset_apply"
-    )
+    accel_cal = accel_calibration(design)
     out.append(
         Instance(
             "gyro_offset_apply",
@@ -191,11 +188,7 @@ def system(design: Design) -> list[Instance]:
             operating=f"|a| >= {op.accel_min_g:g} g ({acc_min:g} counts)",
         )
     )
-    mag_cal = {
-        p: f"{p}_calibrate_matrix" if design.calibration.magnetometer == "ellipse"
-        else f"{p}_calibrate"
-        for p in ("mmc", "bm")
-    }
+    mag_cal = {p: mag_calibration(design, p) for p in ("mmc", "bm")}
     for part, h_min, unit in (("mmc", mmc_h, "gauss"), ("bm", bm_h, "uT")):
         raw_c = f"raw.{part}_{{a}}"
         minmax = f"{part}_minmax"
@@ -213,6 +206,16 @@ def system(design: Design) -> list[Instance]:
         mm_xy = {k: v for k, v in mm.items() if not k.endswith("z_cnt")}
         out.append(
             Instance(f"{part}_soft_iron", b["mag_soft_iron_finalize_xy"], mm_xy, phase="batch")
+        )
+        zero_hi = float(design.mmc5633.zero_field_count) if part == "mmc" else 0.0
+        out.append(
+            Instance(
+                f"{part}_hard_iron_apply",
+                b["mag_hard_iron_apply"],
+                _xyz("m", raw_c),
+                {f"m{a}_offset_cnt": f"{part}_hard_iron.offset_{a}_cnt" for a in "xyz"},
+                defaults={f"m{a}_offset_cnt": zero_hi for a in "xyz"},
+            )
         )
         params: dict[str, str | FreeParameter] = {
             f"offset_{a}_cnt": f"{part}_hard_iron.offset_{a}_cnt" for a in "xyz"
@@ -272,7 +275,14 @@ def system(design: Design) -> list[Instance]:
             ),
         )
     )
+    # The start rule (one piece of data, used by every level and the firmware's
+    # generated chains): the gyro azimuths and the filter start at the first MMC
+    # azimuth, and the held inputs of the trapezoid and of the bilinear filter at
+    # the first inputs, so the first step sees no jump from 0 (the bilinear
+    # filter's transient: models/tests/test_start_rule.py).
     start = {"azimuth_deg": "mmc_azimuth.azimuth_deg"}
+    holds = {"gz_hold_dps": "gyro_to_dps.gz_dps", "mag_hold_deg": "mmc_azimuth.azimuth_deg"}
+    cf_states = set(b["comp_filter"].states)
     out.append(Instance("gyro_rect", b["gyro_rect"], {"gz_dps": "gyro_to_dps.gz_dps"},
                         initial_from=start))
     out.append(Instance("gyro_trap", b["gyro_trap"], {"gz_dps": "gyro_to_dps.gz_dps"},
@@ -282,11 +292,25 @@ def system(design: Design) -> list[Instance]:
             "comp_filter",
             b["comp_filter"],
             {"gz_dps": "gyro_to_dps.gz_dps", "mag_azimuth_deg": "mmc_azimuth.azimuth_deg"},
-            initial_from=start,
+            initial_from=start | {k: v for k, v in holds.items() if k in cf_states},
         )
     )
     _check(out, design)
     return out
+
+
+def accel_calibration(design: Design) -> str:
+    """The instance that calibrates the accelerometer on the design's path."""
+    if design.calibration.accelerometer == "six_position":
+        return "accel_calibrate"
+    return "accel_offset_apply"
+
+
+def mag_calibration(design: Design, part: str) -> str:
+    """The instance that calibrates magnetometer ``part`` ("mmc", "bm") on the design's path."""
+    if design.calibration.magnetometer == "ellipse":
+        return f"{part}_calibrate_matrix"
+    return f"{part}_calibrate"
 
 
 def _check(instances: list[Instance], design: Design) -> None:

@@ -223,8 +223,10 @@ def _block_files() -> list[str]:
 
 @pytest.mark.parametrize("name", _block_files())
 def test_block_code_uses_fixed_width_integer_types_only(name: str):
-    """int may be 16 bits on the targets: a plain int, short or long has no fixed width."""
-    found = re.findall(r"\b(int|short|long|unsigned|signed|char)\b", _sources()[name])
+    """int may be 16 bits on the targets: a plain int, short or long has no fixed width.
+    Text (the names in the chain descriptors) is `const char *`, not an integer."""
+    code = re.sub(r"\bconst char \*(const )?", "", _sources()[name])
+    found = re.findall(r"\b(int|short|long|unsigned|signed|char)\b", code)
     assert not found, f"{name}: {sorted(set(found))}"
 
 

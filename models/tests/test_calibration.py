@@ -329,7 +329,7 @@ def test_blocks_list_and_their_metadata():
     assert list(blks) == [
         "imu_offset_accumulate", "accel_offset_finalize", "gyro_offset_finalize",
         "accel_offset_apply", "accel_calibrate_apply", "gyro_offset_apply",
-        "mag_minmax_accumulate",
+        "mag_hard_iron_apply", "mag_minmax_accumulate",
         "mag_hard_iron_finalize", "mag_soft_iron_finalize_xy", "mag_soft_iron_finalize_xyz",
         "mag_calibrate_apply", "mag_calibrate_matrix_apply",
     ]
