@@ -177,10 +177,7 @@ def run_float_model(design: Design, run: PlantRun) -> FloatRun:
     names["azimuth_filter_deg"] = "comp_filter.azimuth_deg"
     cal_refs = ["accel_offset_apply.ax_offset_cnt", "gyro_offset_apply.gx_offset_cnt",
                 "mmc_calibrate.offset_x_cnt", "bm_calibrate.offset_x_cnt"]
-    # the filter's held inputs start at the first inputs, as its azimuth starts at the
-    # first MMC azimuth (the gyro azimuths' start, models/system.py)
-    insts = [replace(_rewired(i, by), initial_from=i.initial_from | _filter_holds(i))
-             for i in system(design)]
+    insts = [_rewired(i, by) for i in system(design)]
     insts = _needed(insts, [*names.values(), *cal_refs])
     sig = run_system(design, run, insts).signals
     s = {k: sig[v] for k, v in names.items()}
@@ -190,8 +187,3 @@ def run_float_model(design: Design, run: PlantRun) -> FloatRun:
     return FloatRun(run, calibrate(design, run, sig), s)
 
 
-def _filter_holds(inst: Instance) -> dict[str, str]:
-    if inst.name != "comp_filter":
-        return {}
-    holds = {"mag_hold_deg": inst.inputs["mag_azimuth_deg"], "gz_hold_dps": inst.inputs["gz_dps"]}
-    return {k: v for k, v in holds.items() if k in inst.block.states}

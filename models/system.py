@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import fnmatch
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 from .blocks import Block, ModelError
@@ -297,6 +298,29 @@ def system(design: Design) -> list[Instance]:
     )
     _check(out, design)
     return out
+
+
+def start_state(inst: Instance, first: Mapping[str, float]) -> dict[str, float]:
+    """The one start rule: each state of ``inst`` before its first step.
+
+    A state starts at the first value of the signal ``Instance.initial_from`` names
+    when ``first`` ("instance.output" -> first value) has it, else at its
+    ``initial_state`` (0 by default). Every level and every generated chain
+    (codegen/chains.py) applies this rule.
+    """
+    out = {}
+    for o in inst.block.states:
+        src = inst.initial_from.get(o)
+        out[o] = float(first[src]) if src in first else inst.initial_state.get(o, 0.0)
+    return out
+
+
+def instance(design: Design, name: str) -> Instance:
+    """One instance of the system by name; an unknown name lists the known ones."""
+    found = {i.name: i for i in system(design)}
+    if name not in found:
+        raise ModelError(f"unknown instance {name!r}; known: {', '.join(found)}")
+    return found[name]
 
 
 def accel_calibration(design: Design) -> str:

@@ -25,7 +25,7 @@ from .design import Design
 from .evaluate import evaluate_block
 from .fits import fit_parameters
 from .plant.scenario import PlantRun
-from .system import FreeParameter, Instance, system
+from .system import FreeParameter, Instance, start_state, system
 
 PHASE_LABELS = {"still": "still", "cal_turn": "cal_turn"}
 
@@ -136,10 +136,7 @@ def run_system(
             p: float(parameter_source(design, plant, inst, p, sig, fitted)[1])
             for p in blk.parameters
         }
-        state = {}
-        for o in blk.states:
-            src = inst.initial_from.get(o)
-            state[o] = float(sig[src][0]) if src in sig else inst.initial_state.get(o, 0.0)
+        state = start_state(inst, {k: v[0] for k, v in sig.items() if v.size})
         res = evaluate_block(blk, inputs, params, state)
         for k, v in inputs.items():
             sig[f"{inst.name}.{k}"] = v

@@ -39,7 +39,7 @@ import numpy as np
 from inclino.codegen.generate import lower_system
 from inclino.codegen.ir import BlockIR
 from inclino.codegen.twin import Twin
-from inclino.models import calibration, complementary
+from inclino.models import calibration
 from inclino.models.angles import angle_error
 from inclino.models.azimuth import compass_to_convention, mag_azimuth_deg
 from inclino.models.design import Design
@@ -48,6 +48,7 @@ from inclino.models.evaluate import evaluate_block
 from inclino.models.pipeline import CAL_TURN_LABEL, FloatRun, run_float_model
 from inclino.models.plant.scenario import PlantRun, load_scenario, run_plant
 from inclino.models.plant.sensors import IDENTITY3, ZERO3
+from inclino.models.system import instance, start_state
 from inclino.verification.levels import ChainRun, StepFn, run_chain, to_real
 from numpy.typing import NDArray
 
@@ -435,18 +436,6 @@ def _relative_rows(
     return rows
 
 
-def _filter_start_state(blk_states: Iterable[str], start_deg: float, gz0_dps: float
-                        ) -> dict[str, float]:
-    """The filter's initial state as the float pipeline sets it (models/pipeline.py)."""
-    states = set(blk_states)
-    st = {"azimuth_deg": start_deg}
-    if "mag_hold_deg" in states:
-        st["mag_hold_deg"] = start_deg
-    if "gz_hold_dps" in states:
-        st["gz_hold_dps"] = gz0_dps
-    return st
-
-
 def ellipse_mmc_azimuth_deg(run: ScenarioRun, convention: str) -> FloatArray:
     """MMC azimuth with the 2-D ellipse fit on the cal_turn instead of (1.19)..(1.22)."""
     xy = run.plant.mmc_raw[:, :2].astype(float)
@@ -487,7 +476,7 @@ def filter_study(
                 design,
                 filter=dataclasses.replace(design.filter, crossover_hz=fc, discretisation=disc),
             )
-            blk = complementary.complementary_filter_block(d)
+            cf = instance(d, "comp_filter")
             for cal in ("per-axis", "ellipse"):
                 mx: dict[str, float] = {}
                 mn: dict[str, float] = {}
@@ -495,8 +484,9 @@ def filter_study(
                     run = runs[t]
                     gz = run.floats.signals["gyro_z_dps"]
                     mag = mags[t][cal]
-                    st = _filter_start_state(blk.states, float(mag[0]), float(gz[0]))
-                    az = evaluate_block(blk, {"gz_dps": gz, "mag_azimuth_deg": mag}, {}, st)
+                    ins = {"gz_dps": gz, "mag_azimuth_deg": mag}
+                    st = start_state(cf, {cf.inputs[k]: float(v[0]) for k, v in ins.items()})
+                    az = evaluate_block(cf.block, ins, {}, st)
                     s = error_stats(az["azimuth_deg"], run.truth("filter"), run.mask, True)
                     mx[t], mn[t] = s.max_deg, s.mean_deg
                 out.append(FilterVariant(fc, disc, cal, mx, mn))

@@ -27,7 +27,7 @@ from inclino.models.system import system
 from numpy.typing import NDArray
 
 from .fmu_build import FmuError
-from .fmu_controller import RAW_CHANNELS
+from .fmu_controller import RAW_CHANNELS, per_sample_instances
 from .fmu_slave import IntPort, RealPort, Slave
 from .levels import StepFn, resolve_params, run_chain
 
@@ -39,6 +39,7 @@ def calibration(
 ) -> dict[str, dict[str, int]]:
     """Raw parameters of every per-sample instance, from the run's calibration phases."""
     insts = {i.name: i for i in system(design)}
+    run_by_fmu = {i.name for i in per_sample_instances(design)}
     cal_irs = [ir for ir in irs if insts[ir.instance].phase != "sample"]
     chain = run_chain(design, cal_irs, plant, step_for=step_for)
     signals = {f"{n}.{k}": v for n, r in chain.runs.items() for k, v in r.outputs.items()}
@@ -47,7 +48,7 @@ def calibration(
     return {
         ir.instance: resolve_params(design, plant, insts[ir.instance], ir, signals, fits, notes)
         for ir in irs
-        if insts[ir.instance].phase == "sample"
+        if ir.instance in run_by_fmu
     }
 
 
@@ -352,8 +353,8 @@ def run_scenario(
         checks["plant FMU = inclino simulate (raw counts)"] = first_mismatch(
             {k: v for k, v in res.plant.items() if k.startswith("raw.")}, raw_inputs(ref))
         chain = run_chain(design, irs, fmu_plant, step_for=step_for)
-        insts = {i.name: i for i in system(design)}
-        runs = {k: v for k, v in chain.runs.items() if insts[k].phase == "sample"}
+        run_by_fmu = {i.name for i in per_sample_instances(design)}
+        runs = {k: v for k, v in chain.runs.items() if k in run_by_fmu}
         want = expected_outputs(runs, irs)
         checks["controller FMU = L2 (every output)"] = first_mismatch(res.controller, want)
         if fmi3:

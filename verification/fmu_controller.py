@@ -40,8 +40,8 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-from inclino.codegen.emit import c_literal
 from inclino.codegen.fmt import CTYPE_BITS, container_range
+from inclino.models.chains import device_chain
 from inclino.models.design import Design
 from inclino.models.system import FreeParameter, Instance, raw_sources, system
 
@@ -76,12 +76,10 @@ class Var:
 
 @dataclass
 class CInstance:
+    """One instance of the chain: the wrapper keeps a copy of its outputs."""
+
     name: str
-    has_state: bool
     has_params: bool
-    inputs: list[tuple[str, str]]  # (field, C expression)
-    state_init: list[tuple[str, str]]  # (field, C literal) before the first sample
-    state_from: list[tuple[str, str]]  # (field, C expression) at the first sample
 
 
 @dataclass
@@ -144,7 +142,10 @@ def _start_of(inst: Instance, name: str) -> float:
 
 
 def per_sample_instances(design: Design) -> list[Instance]:
-    return [i for i in system(design) if i.phase == "sample"]
+    """The instances of the generated chain `device` (models/chains.py), in data-flow
+    order: what the controller runs, as the firmware does in processor-in-the-loop."""
+    names = {o.signal.split(".", 1)[0] for o in device_chain(design).outputs}
+    return [i for i in system(design) if i.name in names]
 
 
 def controller_data(design: Design, manifest: dict[str, Any]) -> ControllerData:
@@ -172,7 +173,6 @@ def controller_data(design: Design, manifest: dict[str, Any]) -> ControllerData:
         v.index = len(d.variables)
         return v
 
-    raw_index = {name: k for k, name in enumerate(RAW_CHANNELS)}
     for k, name in enumerate(RAW_CHANNELS):
         src = sources[name]
         start = max(src.lo, min(src.hi, 0))
@@ -185,69 +185,8 @@ def controller_data(design: Design, manifest: dict[str, Any]) -> ControllerData:
                       "lo": src.lo, "hi": src.hi, "start": start})
         vr_int += 1
 
-    out_of: dict[str, dict[str, Any]] = {}
     for inst in insts:
-        b = blocks[inst.name]
-        for s in b["outputs"]:
-            out_of[f"{inst.name}.{s['name']}"] = s
-    for inst in insts:
-        b = blocks[inst.name]
-        ins: list[tuple[str, str]] = []
-        for s in b["inputs"]:
-            ref = inst.inputs[s["name"]]
-            if ref != s.get("source"):
-                raise FmuError(f"generated/manifest.json: {inst.name}.{s['name']} <- "
-                               f"{s.get('source')!r}, models/system.py says {ref!r}; "
-                               "run `make generate`")
-            ctype = s["format"]["ctype"]
-            if ref.startswith("raw."):
-                if sources[ref].ctype != ctype:
-                    raise FmuError(f"{inst.name}.{s['name']}: {ctype} fed by {ref} "
-                                   f"({sources[ref].ctype})")
-                ins.append((s["name"], f"({ctype})m->raw[{raw_index[ref]}]"))
-            else:
-                up = out_of.get(ref)
-                if up is None:
-                    raise FmuError(f"{inst.name}.{s['name']} <- {ref}: not an output of an "
-                                   "earlier per-sample instance")
-                if up["format"]["ctype"] != ctype:
-                    raise FmuError(f"{inst.name}.{s['name']}: {ctype} fed by {ref} "
-                                   f"({up['format']['ctype']})")
-                src_inst, src_out = ref.split(".")
-                ins.append((s["name"], f"m->o_{src_inst}.{src_out}"))
-        states = {st["name"]: st for st in b["states"]}
-        init: list[tuple[str, str]] = []
-        start_from: list[tuple[str, str]] = []
-        for out_name, state_in in inst.block.states.items():
-            st = states[state_in]
-            ctype = st["format"]["ctype"]
-            src = inst.initial_from.get(out_name)
-            if src is None:
-                raw0 = _to_raw(st, inst.initial_state.get(out_name, 0.0))
-                init.append((out_name, c_literal(raw0, ctype)))
-                continue
-            up = out_of[src]
-            ratio = _scale(up) / _scale(st)
-            k = round(math.log2(ratio)) if ratio > 0 else 0
-            src_inst, src_out = src.split(".")
-            expr = f"m->o_{src_inst}.{src_out}"
-            if ratio != math.ldexp(1.0, k) or k < 0:
-                raise FmuError(f"{inst.name}.{out_name} starts from {src}: the formats differ by "
-                               f"{ratio!r}, not a power of two >= 1; the wrapper has no exact "
-                               "conversion for it")
-            if bool(st["binary_angle"]) != bool(up["binary_angle"]):
-                raise FmuError(f"{inst.name}.{out_name} starts from {src}: one is an angle")
-            bits = CTYPE_BITS[ctype][0]
-            if k and not st["binary_angle"]:
-                raise FmuError(f"{inst.name}.{out_name} starts from {src}: scaled non-angle")
-            if k:
-                # the same angle in finer units: modulo 2**bits, exact (levels.to_raw wraps)
-                expr = f"({ctype})((({ctype}){expr} << {k}) & {c_literal((1 << bits) - 1, ctype)})"
-            else:
-                expr = f"({ctype}){expr}"
-            start_from.append((out_name, expr))
-        d.instances.append(CInstance(inst.name, bool(b["states"]), bool(b["params"]), ins,
-                                     init, start_from))
+        d.instances.append(CInstance(inst.name, bool(blocks[inst.name]["params"])))
 
     for inst in insts:
         b = blocks[inst.name]

@@ -10,12 +10,12 @@ from hypothesis import strategies as st
 from inclino.models.angles import angle_error, wrap360
 from inclino.models.complementary import (
     cf_coefficients,
-    complementary_filter_block,
     run_filter,
 )
 from inclino.models.design import DISCRETISATIONS
 from inclino.models.evaluate import evaluate_block
 from inclino.models.filter_lti import discrete_filter, discrete_paths
+from inclino.models.system import instance, start_state
 
 
 def with_filter(design, crossover_hz, method):
@@ -25,13 +25,12 @@ def with_filter(design, crossover_hz, method):
 
 
 def run_block(design, gz, mag, psi0):
-    blk = complementary_filter_block(design)
-    state = {"azimuth_deg": psi0}
-    if "mag_hold_deg" in blk.states:
-        state["mag_hold_deg"] = float(mag[0])
-    if "gz_hold_dps" in blk.states:
-        state["gz_hold_dps"] = float(gz[0])
-    return evaluate_block(blk, {"gz_dps": gz, "mag_azimuth_deg": mag}, {}, state)["azimuth_deg"]
+    cf = instance(design, "comp_filter")
+    ins = {"gz_dps": gz, "mag_azimuth_deg": mag}
+    # the system's start rule for the held inputs; the azimuth starts where the test says
+    state = start_state(cf, {cf.inputs[k]: float(v[0]) for k, v in ins.items()})
+    state["azimuth_deg"] = psi0
+    return evaluate_block(cf.block, ins, {}, state)["azimuth_deg"]
 
 
 @settings(max_examples=60, deadline=None)

@@ -22,7 +22,11 @@ from inclino.models.plant.scenario import load_scenario, parse_scenario, run_pla
 from inclino.models.system import FreeParameter, system
 from inclino.verification import cosim
 from inclino.verification.fmu_build import FmuError, validate
-from inclino.verification.fmu_controller import RAW_CHANNELS, build_controller
+from inclino.verification.fmu_controller import (
+    RAW_CHANNELS,
+    build_controller,
+    per_sample_instances,
+)
 from inclino.verification.fmu_plant import build_plant
 from inclino.verification.fmu_slave import IntPort, RealPort, Slave
 from inclino.verification.levels import run_chain
@@ -74,8 +78,9 @@ def l2(design, fmu_dir):
 
 
 def _per_sample(design, chain):
-    insts = {i.name: i for i in system(design)}
-    return {k: v for k, v in chain.runs.items() if insts[k].phase == "sample"}
+    """The runs of the instances the controller FMU runs (the generated chain `device`)."""
+    run_by_fmu = {i.name for i in per_sample_instances(design)}
+    return {k: v for k, v in chain.runs.items() if k in run_by_fmu}
 
 
 def test_controller_fmu_validates_clean(controller):

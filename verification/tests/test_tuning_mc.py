@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 from inclino.models.angles import angle_error
-from inclino.models.complementary import cf_coefficients, complementary_filter_block
+from inclino.models.complementary import cf_coefficients
 from inclino.models.design import DISCRETISATIONS, load_design
 from inclino.models.evaluate import evaluate_block
 from inclino.models.pipeline import run_float_model
@@ -20,6 +20,7 @@ from inclino.models.plant.scenario import (
     load_scenario,
     run_plant,
 )
+from inclino.models.system import instance, start_state
 from inclino.models.tuning import crossover_grid
 from inclino.verification import tuning_mc as mc
 
@@ -44,13 +45,10 @@ def test_filter_grid_is_the_float_models_block():
         for j, f in enumerate(fcs):
             d = dataclasses.replace(DESIGN, filter=dataclasses.replace(
                 DESIGN.filter, crossover_hz=f, discretisation=method))
-            blk = complementary_filter_block(d)
-            st = {"azimuth_deg": float(mag[0])}
-            if "mag_hold_deg" in blk.states:
-                st["mag_hold_deg"] = float(mag[0])
-            if "gz_hold_dps" in blk.states:
-                st["gz_hold_dps"] = float(gz[0])
-            ref = evaluate_block(blk, {"gz_dps": gz, "mag_azimuth_deg": mag}, {}, st)
+            cf = instance(d, "comp_filter")
+            ins = {"gz_dps": gz, "mag_azimuth_deg": mag}
+            st = start_state(cf, {cf.inputs[k]: float(v[0]) for k, v in ins.items()})
+            ref = evaluate_block(cf.block, ins, {}, st)
             assert np.max(np.abs(angle_error(grid[:, j], ref["azimuth_deg"]))) < 1e-9
 
 
