@@ -54,9 +54,9 @@ AVR_OBJS =
 .PHONY: all main-job test help clean distclean
 ## all: setup, then the main job (the default goal)
 all: setup main-job
-## main-job: the main job, MAIN_JOB: generate, simulate, verify, fmu, fmu-verify, docs
+## main-job: the main job: the steps of MAIN_JOB (listed below)
 main-job: $$(MAIN_JOB)
-## test: the whole test suite, TEST_STEPS: check-generated, ruff, pytest, C tests, verify --short, fmu
+## test: the whole test suite, what CI runs: the steps of TEST_STEPS (listed below)
 test: setup $$(TEST_STEPS)
 
 include mk/setup.mk
@@ -75,6 +75,12 @@ help:
 	@awk '/^## [^ ]+: / { n = index($$0, ": "); \
 	    printf "  %-20s %s\n", substr($$0, 4, n - 4), substr($$0, n + 2) }' \
 	    $(filter Makefile mk/%.mk,$(MAKEFILE_LIST))
+	@echo "lists the parts append to (Makefile header):"
+	@echo "  MAIN_JOB             = $(strip $(MAIN_JOB))"
+	@echo "  TEST_STEPS           = $(strip $(TEST_STEPS))"
+	@echo "  PY_TEST_DEPS         = $(strip $(PY_TEST_DEPS))"
+	@echo "  RETUNE_BUILD_TARGETS = $(strip $(RETUNE_BUILD_TARGETS))"
+	@echo "  DEBS                 = $(strip $(DEBS))"
 
 ## clean: remove build/
 clean:

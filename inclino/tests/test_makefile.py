@@ -90,7 +90,10 @@ def test_every_target_is_defined_once() -> None:
 
 
 def test_help_lists_every_phony_target_once() -> None:
-    lines = [line.split() for line in _make("help").splitlines() if line.strip()]
+    # the target lines come first, then the lists ("lists the parts append to ...")
+    text = _make("help").split("\nlists the parts append to", 1)
+    assert len(text) == 2 and "TEST_STEPS           = " in text[1]
+    lines = [line.split() for line in text[0].splitlines() if line.strip()]
     names = [words[0] for words in lines]
     assert all(len(words) >= 2 for words in lines), "a help line without a description"
     assert len(names) == len(set(names)), f"listed twice: {names}"
