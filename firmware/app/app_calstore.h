@@ -1,5 +1,6 @@
 /*
  * app_calstore.h - the calibrations computed on the device, kept in the EEPROM.
+ * For readers: docs/eeprom.md, "Calibration block" (this header holds the constants).
  *
  * EEPROM layout (CAT24M01, 131,072 bytes, 512 pages of 256 bytes):
  *   0x00000..0x000FF  page 0: calibration slot A

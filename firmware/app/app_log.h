@@ -1,5 +1,6 @@
 /*
  * app_log.h - typed measurement records in the EEPROM log area.
+ * For readers: docs/eeprom.md, "Log records" (this header holds the constants).
  *
  * Log area: APP_LOG_START_ADDR (0x00200, after the two calibration slots of
  * app_calstore.h) to the end of the CAT24M01 (0x1FFFF): 8160 slots of 16

@@ -1,5 +1,6 @@
 /*
  * app_terminal.h - terminal input: bytes -> lines -> one-letter commands.
+ * The whole protocol, input and output: docs/protocol.md.
  *
  * Input rules (USB CDC, any terminal program or pyserial):
  *   - A command is one letter on a line of its own; a line ends at CR or LF
