@@ -228,7 +228,7 @@ test_src = $(if $(filter test_generated_vectors,$(1)),$(VECTORS_SRC),firmware/te
 # firmware/test/test_<m>.deps, when present, lists the sources the test links
 # (paths from the repository root, whitespace-separated; generated/*.c allowed).
 test_deps_file = $(wildcard firmware/test/$(1).deps)
-test_deps = $(if $(filter test_generated_%,$(1)),$(C_SOURCES),$(if $(call test_deps_file,$(1)),$(shell cat $(call test_deps_file,$(1))),$(call module_src,$(1))))
+test_deps = $(if $(filter test_generated_%,$(1)),$(C_SOURCES),$(if $(call test_deps_file,$(1)),$(wildcard $(shell cat $(call test_deps_file,$(1)))),$(call module_src,$(1))))
 test_objs = $(patsubst %.c,$(BUILD)/test/$(2)/obj/%.o,$(call test_src,$(1)) $(call test_deps,$(1)))
 
 $(VECTORS_SRC): $(C_SOURCES) $(C_HEADERS) | setup

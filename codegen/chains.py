@@ -335,6 +335,7 @@ def all_chain_data(design: Design, irs: list[BlockIR]) -> dict[str, Any]:
         g["in_use"] = g["name"] in used
     for c in data["chains"]:
         c["group_index"] = [index[g] for g in c["groups"]]
+        c["use_index"] = [index[n] for n in c["instances"] if n in index]
     for r in data["raw"]:
         r["range_check"] = _range_check(r)
         r["lo_i32"], r["hi_i32"] = (c_literal(r["lo"], "int32_t"), c_literal(r["hi"], "int32_t"))

@@ -44,6 +44,7 @@ typedef struct {
     inc_bm_calibrate_matrix_params_t bm_calibrate_matrix; /* host-side fit ellipse.bm */
 } inc_params_t;
 #define INC_PARAM_COUNT 54u
+#define INC_PARAMS_BYTES 126u /* packed, little-endian */
 #define INC_PARAM_GROUP_COUNT 9u
 /* CRC-16 of every parameter's key, type and format (codegen/chains.py layout_id):
  * a stored parameter block of another layout is refused. */
@@ -101,9 +102,11 @@ typedef struct {
     uint8_t n_outputs;
     uint8_t n_results;
     uint8_t n_writes;
+    uint8_t n_uses;
     const inc_field_t *outputs;
     const inc_field_t *results; /* NULL: a per-sample chain */
     const uint8_t *writes; /* the groups its _finish writes */
+    const uint8_t *uses; /* the groups whose parameters its instances read */
 } inc_chain_t;
 
 #endif /* INC_CHAIN_TYPES_H */

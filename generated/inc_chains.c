@@ -28,7 +28,7 @@ static const inc_field_t k_mmc_hard_iron_results[] = {
     {"offset_z", (uint16_t)offsetof(inc_chain_mmc_hard_iron_result_t, offset_z), 3u, 16u, 0u},
 };
 static const uint8_t k_mmc_hard_iron_writes[] = {4u, 3u};
-const inc_chain_t INC_CHAIN_MMC_HARD_IRON = {"mmc_hard_iron", INC_CHAIN_ID_MMC_HARD_IRON, 1u, 2u, 3u, 9u, 2u, k_mmc_hard_iron_outputs, k_mmc_hard_iron_results, k_mmc_hard_iron_writes};
+const inc_chain_t INC_CHAIN_MMC_HARD_IRON = {"mmc_hard_iron", INC_CHAIN_ID_MMC_HARD_IRON, 1u, 2u, 3u, 9u, 2u, 0u, k_mmc_hard_iron_outputs, k_mmc_hard_iron_results, k_mmc_hard_iron_writes, NULL};
 
 /* chain `mmc_soft_iron` */
 static const inc_field_t k_mmc_soft_iron_outputs[] = {
@@ -47,7 +47,8 @@ static const inc_field_t k_mmc_soft_iron_results[] = {
     {"scale_y", (uint16_t)offsetof(inc_chain_mmc_soft_iron_result_t, scale_y), 1u, 13u, 0u},
 };
 static const uint8_t k_mmc_soft_iron_writes[] = {4u};
-const inc_chain_t INC_CHAIN_MMC_SOFT_IRON = {"mmc_soft_iron", INC_CHAIN_ID_MMC_SOFT_IRON, 1u, 2u, 3u, 8u, 1u, k_mmc_soft_iron_outputs, k_mmc_soft_iron_results, k_mmc_soft_iron_writes};
+static const uint8_t k_mmc_soft_iron_uses[] = {3u};
+const inc_chain_t INC_CHAIN_MMC_SOFT_IRON = {"mmc_soft_iron", INC_CHAIN_ID_MMC_SOFT_IRON, 1u, 2u, 3u, 8u, 1u, 1u, k_mmc_soft_iron_outputs, k_mmc_soft_iron_results, k_mmc_soft_iron_writes, k_mmc_soft_iron_uses};
 
 /* chain `mmc_hard_iron_check` */
 static const inc_field_t k_mmc_hard_iron_check_outputs[] = {
@@ -58,7 +59,8 @@ static const inc_field_t k_mmc_hard_iron_check_outputs[] = {
     {"my_hi", (uint16_t)offsetof(inc_chain_mmc_hard_iron_check_out_t, my_hi), 2u, 15u, 0u},
     {"mz_hi", (uint16_t)offsetof(inc_chain_mmc_hard_iron_check_out_t, mz_hi), 2u, 15u, 0u},
 };
-const inc_chain_t INC_CHAIN_MMC_HARD_IRON_CHECK = {"mmc_hard_iron_check", INC_CHAIN_ID_MMC_HARD_IRON_CHECK, 0u, 2u, 6u, 0u, 0u, k_mmc_hard_iron_check_outputs, NULL, NULL};
+static const uint8_t k_mmc_hard_iron_check_uses[] = {3u};
+const inc_chain_t INC_CHAIN_MMC_HARD_IRON_CHECK = {"mmc_hard_iron_check", INC_CHAIN_ID_MMC_HARD_IRON_CHECK, 0u, 2u, 6u, 0u, 0u, 1u, k_mmc_hard_iron_check_outputs, NULL, NULL, k_mmc_hard_iron_check_uses};
 
 /* chain `mmc_calibrated` */
 static const inc_field_t k_mmc_calibrated_outputs[] = {
@@ -66,7 +68,8 @@ static const inc_field_t k_mmc_calibrated_outputs[] = {
     {"my_cal", (uint16_t)offsetof(inc_chain_mmc_calibrated_out_t, my_cal), 0u, 2u, 0u},
     {"mz_cal", (uint16_t)offsetof(inc_chain_mmc_calibrated_out_t, mz_cal), 0u, 2u, 0u},
 };
-const inc_chain_t INC_CHAIN_MMC_CALIBRATED = {"mmc_calibrated", INC_CHAIN_ID_MMC_CALIBRATED, 0u, 2u, 3u, 0u, 0u, k_mmc_calibrated_outputs, NULL, NULL};
+static const uint8_t k_mmc_calibrated_uses[] = {5u};
+const inc_chain_t INC_CHAIN_MMC_CALIBRATED = {"mmc_calibrated", INC_CHAIN_ID_MMC_CALIBRATED, 0u, 2u, 3u, 0u, 0u, 1u, k_mmc_calibrated_outputs, NULL, NULL, k_mmc_calibrated_uses};
 
 /* chain `mmc_compass` */
 static const inc_field_t k_mmc_compass_outputs[] = {
@@ -74,7 +77,8 @@ static const inc_field_t k_mmc_compass_outputs[] = {
     {"my_cal", (uint16_t)offsetof(inc_chain_mmc_compass_out_t, my_cal), 0u, 2u, 0u},
     {"azimuth_deg", (uint16_t)offsetof(inc_chain_mmc_compass_out_t, azimuth_deg), 1u, 255u, 16u},
 };
-const inc_chain_t INC_CHAIN_MMC_COMPASS = {"mmc_compass", INC_CHAIN_ID_MMC_COMPASS, 0u, 2u, 3u, 0u, 0u, k_mmc_compass_outputs, NULL, NULL};
+static const uint8_t k_mmc_compass_uses[] = {5u};
+const inc_chain_t INC_CHAIN_MMC_COMPASS = {"mmc_compass", INC_CHAIN_ID_MMC_COMPASS, 0u, 2u, 3u, 0u, 0u, 1u, k_mmc_compass_outputs, NULL, NULL, k_mmc_compass_uses};
 
 /* chain `bm_hard_iron` */
 static const inc_field_t k_bm_hard_iron_outputs[] = {
@@ -94,7 +98,7 @@ static const inc_field_t k_bm_hard_iron_results[] = {
     {"offset_z", (uint16_t)offsetof(inc_chain_bm_hard_iron_result_t, offset_z), 0u, 2u, 0u},
 };
 static const uint8_t k_bm_hard_iron_writes[] = {7u, 6u};
-const inc_chain_t INC_CHAIN_BM_HARD_IRON = {"bm_hard_iron", INC_CHAIN_ID_BM_HARD_IRON, 1u, 4u, 3u, 9u, 2u, k_bm_hard_iron_outputs, k_bm_hard_iron_results, k_bm_hard_iron_writes};
+const inc_chain_t INC_CHAIN_BM_HARD_IRON = {"bm_hard_iron", INC_CHAIN_ID_BM_HARD_IRON, 1u, 4u, 3u, 9u, 2u, 0u, k_bm_hard_iron_outputs, k_bm_hard_iron_results, k_bm_hard_iron_writes, NULL};
 
 /* chain `bm_soft_iron` */
 static const inc_field_t k_bm_soft_iron_outputs[] = {
@@ -113,7 +117,8 @@ static const inc_field_t k_bm_soft_iron_results[] = {
     {"scale_y", (uint16_t)offsetof(inc_chain_bm_soft_iron_result_t, scale_y), 1u, 13u, 0u},
 };
 static const uint8_t k_bm_soft_iron_writes[] = {7u};
-const inc_chain_t INC_CHAIN_BM_SOFT_IRON = {"bm_soft_iron", INC_CHAIN_ID_BM_SOFT_IRON, 1u, 4u, 3u, 8u, 1u, k_bm_soft_iron_outputs, k_bm_soft_iron_results, k_bm_soft_iron_writes};
+static const uint8_t k_bm_soft_iron_uses[] = {6u};
+const inc_chain_t INC_CHAIN_BM_SOFT_IRON = {"bm_soft_iron", INC_CHAIN_ID_BM_SOFT_IRON, 1u, 4u, 3u, 8u, 1u, 1u, k_bm_soft_iron_outputs, k_bm_soft_iron_results, k_bm_soft_iron_writes, k_bm_soft_iron_uses};
 
 /* chain `bm_hard_iron_check` */
 static const inc_field_t k_bm_hard_iron_check_outputs[] = {
@@ -124,7 +129,8 @@ static const inc_field_t k_bm_hard_iron_check_outputs[] = {
     {"my_hi", (uint16_t)offsetof(inc_chain_bm_hard_iron_check_out_t, my_hi), 0u, 1u, 0u},
     {"mz_hi", (uint16_t)offsetof(inc_chain_bm_hard_iron_check_out_t, mz_hi), 0u, 1u, 0u},
 };
-const inc_chain_t INC_CHAIN_BM_HARD_IRON_CHECK = {"bm_hard_iron_check", INC_CHAIN_ID_BM_HARD_IRON_CHECK, 0u, 4u, 6u, 0u, 0u, k_bm_hard_iron_check_outputs, NULL, NULL};
+static const uint8_t k_bm_hard_iron_check_uses[] = {6u};
+const inc_chain_t INC_CHAIN_BM_HARD_IRON_CHECK = {"bm_hard_iron_check", INC_CHAIN_ID_BM_HARD_IRON_CHECK, 0u, 4u, 6u, 0u, 0u, 1u, k_bm_hard_iron_check_outputs, NULL, NULL, k_bm_hard_iron_check_uses};
 
 /* chain `bm_calibrated` */
 static const inc_field_t k_bm_calibrated_outputs[] = {
@@ -132,7 +138,8 @@ static const inc_field_t k_bm_calibrated_outputs[] = {
     {"my_cal", (uint16_t)offsetof(inc_chain_bm_calibrated_out_t, my_cal), 0u, 1u, 0u},
     {"mz_cal", (uint16_t)offsetof(inc_chain_bm_calibrated_out_t, mz_cal), 0u, 1u, 0u},
 };
-const inc_chain_t INC_CHAIN_BM_CALIBRATED = {"bm_calibrated", INC_CHAIN_ID_BM_CALIBRATED, 0u, 4u, 3u, 0u, 0u, k_bm_calibrated_outputs, NULL, NULL};
+static const uint8_t k_bm_calibrated_uses[] = {8u};
+const inc_chain_t INC_CHAIN_BM_CALIBRATED = {"bm_calibrated", INC_CHAIN_ID_BM_CALIBRATED, 0u, 4u, 3u, 0u, 0u, 1u, k_bm_calibrated_outputs, NULL, NULL, k_bm_calibrated_uses};
 
 /* chain `bm_compass` */
 static const inc_field_t k_bm_compass_outputs[] = {
@@ -140,7 +147,8 @@ static const inc_field_t k_bm_compass_outputs[] = {
     {"my_cal", (uint16_t)offsetof(inc_chain_bm_compass_out_t, my_cal), 0u, 1u, 0u},
     {"azimuth_deg", (uint16_t)offsetof(inc_chain_bm_compass_out_t, azimuth_deg), 1u, 255u, 16u},
 };
-const inc_chain_t INC_CHAIN_BM_COMPASS = {"bm_compass", INC_CHAIN_ID_BM_COMPASS, 0u, 4u, 3u, 0u, 0u, k_bm_compass_outputs, NULL, NULL};
+static const uint8_t k_bm_compass_uses[] = {8u};
+const inc_chain_t INC_CHAIN_BM_COMPASS = {"bm_compass", INC_CHAIN_ID_BM_COMPASS, 0u, 4u, 3u, 0u, 0u, 1u, k_bm_compass_outputs, NULL, NULL, k_bm_compass_uses};
 
 /* chain `imu_offsets` */
 static const inc_field_t k_imu_offsets_outputs[] = {
@@ -160,7 +168,7 @@ static const inc_field_t k_imu_offsets_results[] = {
     {"gyro_offset_z", (uint16_t)offsetof(inc_chain_imu_offsets_result_t, gyro_offset_z), 2u, 18u, 0u},
 };
 static const uint8_t k_imu_offsets_writes[] = {0u, 2u};
-const inc_chain_t INC_CHAIN_IMU_OFFSETS = {"imu_offsets", INC_CHAIN_ID_IMU_OFFSETS, 1u, 1u, 6u, 6u, 2u, k_imu_offsets_outputs, k_imu_offsets_results, k_imu_offsets_writes};
+const inc_chain_t INC_CHAIN_IMU_OFFSETS = {"imu_offsets", INC_CHAIN_ID_IMU_OFFSETS, 1u, 1u, 6u, 6u, 2u, 0u, k_imu_offsets_outputs, k_imu_offsets_results, k_imu_offsets_writes, NULL};
 
 /* chain `imu_calibrated` */
 static const inc_field_t k_imu_calibrated_outputs[] = {
@@ -177,7 +185,8 @@ static const inc_field_t k_imu_calibrated_outputs[] = {
     {"gy_cal", (uint16_t)offsetof(inc_chain_imu_calibrated_out_t, gy_cal), 2u, 16u, 0u},
     {"gz_cal", (uint16_t)offsetof(inc_chain_imu_calibrated_out_t, gz_cal), 2u, 16u, 0u},
 };
-const inc_chain_t INC_CHAIN_IMU_CALIBRATED = {"imu_calibrated", INC_CHAIN_ID_IMU_CALIBRATED, 0u, 1u, 12u, 0u, 0u, k_imu_calibrated_outputs, NULL, NULL};
+static const uint8_t k_imu_calibrated_uses[] = {1u, 2u};
+const inc_chain_t INC_CHAIN_IMU_CALIBRATED = {"imu_calibrated", INC_CHAIN_ID_IMU_CALIBRATED, 0u, 1u, 12u, 0u, 0u, 2u, k_imu_calibrated_outputs, NULL, NULL, k_imu_calibrated_uses};
 
 /* chain `tilt` */
 static const inc_field_t k_tilt_outputs[] = {
@@ -186,7 +195,8 @@ static const inc_field_t k_tilt_outputs[] = {
     {"az_cal", (uint16_t)offsetof(inc_chain_tilt_out_t, az_cal), 0u, 0u, 0u},
     {"tilt_deg", (uint16_t)offsetof(inc_chain_tilt_out_t, tilt_deg), 1u, 255u, 16u},
 };
-const inc_chain_t INC_CHAIN_TILT = {"tilt", INC_CHAIN_ID_TILT, 0u, 1u, 4u, 0u, 0u, k_tilt_outputs, NULL, NULL};
+static const uint8_t k_tilt_uses[] = {1u};
+const inc_chain_t INC_CHAIN_TILT = {"tilt", INC_CHAIN_ID_TILT, 0u, 1u, 4u, 0u, 0u, 1u, k_tilt_outputs, NULL, NULL, k_tilt_uses};
 
 /* chain `azimuth` */
 static const inc_field_t k_azimuth_outputs[] = {
@@ -196,7 +206,8 @@ static const inc_field_t k_azimuth_outputs[] = {
     {"gyro_trap_deg", (uint16_t)offsetof(inc_chain_azimuth_out_t, gyro_trap_deg), 3u, 255u, 32u},
     {"tilt_heading_deg", (uint16_t)offsetof(inc_chain_azimuth_out_t, tilt_heading_deg), 1u, 255u, 16u},
 };
-const inc_chain_t INC_CHAIN_AZIMUTH = {"azimuth", INC_CHAIN_ID_AZIMUTH, 0u, 3u, 5u, 0u, 0u, k_azimuth_outputs, NULL, NULL};
+static const uint8_t k_azimuth_uses[] = {1u, 2u, 5u};
+const inc_chain_t INC_CHAIN_AZIMUTH = {"azimuth", INC_CHAIN_ID_AZIMUTH, 0u, 3u, 5u, 0u, 0u, 3u, k_azimuth_outputs, NULL, NULL, k_azimuth_uses};
 
 /* chain `gyro_offsets` */
 static const inc_field_t k_gyro_offsets_outputs[] = {
@@ -210,25 +221,28 @@ static const inc_field_t k_gyro_offsets_results[] = {
     {"gyro_offset_z", (uint16_t)offsetof(inc_chain_gyro_offsets_result_t, gyro_offset_z), 2u, 18u, 0u},
 };
 static const uint8_t k_gyro_offsets_writes[] = {2u};
-const inc_chain_t INC_CHAIN_GYRO_OFFSETS = {"gyro_offsets", INC_CHAIN_ID_GYRO_OFFSETS, 1u, 1u, 3u, 3u, 1u, k_gyro_offsets_outputs, k_gyro_offsets_results, k_gyro_offsets_writes};
+const inc_chain_t INC_CHAIN_GYRO_OFFSETS = {"gyro_offsets", INC_CHAIN_ID_GYRO_OFFSETS, 1u, 1u, 3u, 3u, 1u, 0u, k_gyro_offsets_outputs, k_gyro_offsets_results, k_gyro_offsets_writes, NULL};
 
 /* chain `compass` */
 static const inc_field_t k_compass_outputs[] = {
     {"value", (uint16_t)offsetof(inc_chain_compass_out_t, value), 1u, 255u, 16u},
 };
-const inc_chain_t INC_CHAIN_COMPASS = {"compass", INC_CHAIN_ID_COMPASS, 0u, 3u, 1u, 0u, 0u, k_compass_outputs, NULL, NULL};
+static const uint8_t k_compass_uses[] = {2u, 5u};
+const inc_chain_t INC_CHAIN_COMPASS = {"compass", INC_CHAIN_ID_COMPASS, 0u, 3u, 1u, 0u, 0u, 2u, k_compass_outputs, NULL, NULL, k_compass_uses};
 
 /* chain `gyro_azimuth` */
 static const inc_field_t k_gyro_azimuth_outputs[] = {
     {"value", (uint16_t)offsetof(inc_chain_gyro_azimuth_out_t, value), 1u, 255u, 16u},
 };
-const inc_chain_t INC_CHAIN_GYRO_AZIMUTH = {"gyro_azimuth", INC_CHAIN_ID_GYRO_AZIMUTH, 0u, 1u, 1u, 0u, 0u, k_gyro_azimuth_outputs, NULL, NULL};
+static const uint8_t k_gyro_azimuth_uses[] = {2u};
+const inc_chain_t INC_CHAIN_GYRO_AZIMUTH = {"gyro_azimuth", INC_CHAIN_ID_GYRO_AZIMUTH, 0u, 1u, 1u, 0u, 0u, 1u, k_gyro_azimuth_outputs, NULL, NULL, k_gyro_azimuth_uses};
 
 /* chain `tilt_mode` */
 static const inc_field_t k_tilt_mode_outputs[] = {
     {"value", (uint16_t)offsetof(inc_chain_tilt_mode_out_t, value), 1u, 255u, 16u},
 };
-const inc_chain_t INC_CHAIN_TILT_MODE = {"tilt_mode", INC_CHAIN_ID_TILT_MODE, 0u, 1u, 1u, 0u, 0u, k_tilt_mode_outputs, NULL, NULL};
+static const uint8_t k_tilt_mode_uses[] = {1u};
+const inc_chain_t INC_CHAIN_TILT_MODE = {"tilt_mode", INC_CHAIN_ID_TILT_MODE, 0u, 1u, 1u, 0u, 0u, 1u, k_tilt_mode_outputs, NULL, NULL, k_tilt_mode_uses};
 
 /* chain `device` */
 static const inc_field_t k_device_outputs[] = {
@@ -266,7 +280,8 @@ static const inc_field_t k_device_outputs[] = {
     {"comp_filter_mag_hold_deg", (uint16_t)offsetof(inc_chain_device_out_t, comp_filter_mag_hold_deg), 1u, 255u, 16u},
     {"comp_filter_gz_hold_dps", (uint16_t)offsetof(inc_chain_device_out_t, comp_filter_gz_hold_dps), 2u, 255u, 0u},
 };
-const inc_chain_t INC_CHAIN_DEVICE = {"device", INC_CHAIN_ID_DEVICE, 0u, 7u, 33u, 0u, 0u, k_device_outputs, NULL, NULL};
+static const uint8_t k_device_uses[] = {1u, 2u, 3u, 5u, 6u, 8u};
+const inc_chain_t INC_CHAIN_DEVICE = {"device", INC_CHAIN_ID_DEVICE, 0u, 7u, 33u, 0u, 0u, 6u, k_device_outputs, NULL, NULL, k_device_uses};
 
 const inc_chain_t *const INC_CHAINS[INC_CHAIN_COUNT] = {
     &INC_CHAIN_MMC_HARD_IRON,

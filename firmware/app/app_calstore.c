@@ -5,7 +5,7 @@
 
 #include "app_crc16.h"
 #include "drv_cat24m01.h"
-#include "inc_defaults.h"
+#include "app_params.h"
 
 #define APP_CAL_NO_SLOT 0xFFu
 
@@ -16,149 +16,73 @@ static uint8_t s_slot = APP_CAL_NO_SLOT;
 static uint16_t s_generation;
 static app_cal_slot_state_t s_slot_state[2] = {APP_CAL_SLOT_EMPTY, APP_CAL_SLOT_EMPTY};
 
+/* the block must fit the page of its slot */
+typedef char app_cal_block_fits_a_page[(APP_CAL_BLOCK_BYTES <= DRV_CAT24M01_PAGE_BYTES) ? 1 : -1];
+
 void app_cal_defaults(app_cal_t *cal)
 {
-    cal->accel = INC_ACCEL_OFFSET_APPLY_DEFAULT_PARAMS;
-    cal->gyro = INC_GYRO_OFFSET_APPLY_DEFAULT_PARAMS;
-    cal->mmc = INC_MMC_CALIBRATE_DEFAULT_PARAMS;
-    cal->bm = INC_BM_CALIBRATE_DEFAULT_PARAMS;
-    cal->flags = 0u;
-}
-
-/* --- little-endian packing -------------------------------------------------- */
-static void put16(uint8_t *b, uint8_t *pos, uint16_t v)
-{
-    b[*pos] = (uint8_t)(v & 0xFFu);
-    b[*pos + 1u] = (uint8_t)(v >> 8u);
-    *pos = (uint8_t)(*pos + 2u);
-}
-
-static void put32(uint8_t *b, uint8_t *pos, uint32_t v)
-{
-    put16(b, pos, (uint16_t)(v & 0xFFFFu));
-    put16(b, pos, (uint16_t)(v >> 16u));
-}
-
-static uint16_t get16(const uint8_t *b, uint8_t *pos)
-{
-    const uint16_t v = (uint16_t)((uint16_t)b[*pos] | (uint16_t)((uint16_t)b[*pos + 1u] << 8u));
-    *pos = (uint8_t)(*pos + 2u);
-    return v;
-}
-
-static uint32_t get32(const uint8_t *b, uint8_t *pos)
-{
-    const uint32_t lo = get16(b, pos);
-    const uint32_t hi = get16(b, pos);
-    return lo | (hi << 16u);
-}
-
-/* int16/int32 <-> unsigned bit patterns without implementation-defined casts */
-static uint16_t u16_of(int16_t v)
-{
-    return (uint16_t)v; /* signed -> unsigned is defined (modulo 2^16) */
-}
-
-static int16_t s16_of(uint16_t v)
-{
-    if (v < 0x8000u) {
-        return (int16_t)v;
+    uint8_t g;
+    inc_params_defaults(&cal->params);
+    for (g = 0u; g < INC_PARAM_GROUP_COUNT; g++) {
+        cal->origin[g] = APP_CAL_ORIGIN_DEFAULT;
     }
-    return (int16_t)(-(int16_t)(0xFFFFu - v) - 1);
 }
 
-static uint32_t u32_of(int32_t v)
+static void put16(uint8_t *b, uint16_t pos, uint16_t v)
 {
-    return (uint32_t)v;
+    b[pos] = (uint8_t)(v & 0xFFu);
+    b[pos + 1u] = (uint8_t)(v >> 8u);
 }
 
-static int32_t s32_of(uint32_t v)
+static uint16_t get16(const uint8_t *b, uint16_t pos)
 {
-    if (v < 0x80000000UL) {
-        return (int32_t)v;
-    }
-    return (int32_t)(-(int32_t)(0xFFFFFFFFUL - v) - 1);
+    return (uint16_t)((uint16_t)b[pos] | (uint16_t)((uint16_t)b[pos + 1u] << 8u));
 }
 
 void app_cal_encode(const app_cal_t *cal, uint16_t generation, uint8_t block[APP_CAL_BLOCK_BYTES])
 {
-    uint8_t pos = 0u;
     uint8_t i;
-    uint16_t crc;
     for (i = 0u; i < 4u; i++) {
         block[i] = k_magic[i];
     }
     block[4] = (uint8_t)APP_CAL_VERSION;
-    block[5] = (uint8_t)APP_CAL_PAYLOAD_BYTES;
-    pos = 6u;
-    put16(block, &pos, generation);
-    block[8] = cal->flags;
-    block[9] = 0u;
-    pos = 10u;
-    put16(block, &pos, u16_of(cal->accel.ax_offset_cnt));
-    put16(block, &pos, u16_of(cal->accel.ay_offset_cnt));
-    put16(block, &pos, u16_of(cal->accel.az_offset_cnt));
-    put32(block, &pos, u32_of(cal->gyro.gx_offset_cnt));
-    put32(block, &pos, u32_of(cal->gyro.gy_offset_cnt));
-    put32(block, &pos, u32_of(cal->gyro.gz_offset_cnt));
-    put32(block, &pos, cal->mmc.offset_x_cnt);
-    put32(block, &pos, cal->mmc.offset_y_cnt);
-    put32(block, &pos, cal->mmc.offset_z_cnt);
-    put16(block, &pos, cal->mmc.scale_x);
-    put16(block, &pos, cal->mmc.scale_y);
-    put16(block, &pos, cal->mmc.scale_z);
-    put16(block, &pos, u16_of(cal->bm.offset_x_cnt));
-    put16(block, &pos, u16_of(cal->bm.offset_y_cnt));
-    put16(block, &pos, u16_of(cal->bm.offset_z_cnt));
-    put16(block, &pos, cal->bm.scale_x);
-    put16(block, &pos, cal->bm.scale_y);
-    put16(block, &pos, cal->bm.scale_z);
-    crc = app_crc16(block, (uint16_t)(APP_CAL_BLOCK_BYTES - 2u));
-    block[APP_CAL_BLOCK_BYTES - 2u] = (uint8_t)(crc & 0xFFu);
-    block[APP_CAL_BLOCK_BYTES - 1u] = (uint8_t)(crc >> 8u);
+    block[5] = 0u;
+    put16(block, 6u, generation);
+    put16(block, 8u, INC_PARAMS_LAYOUT);
+    put16(block, 10u, (uint16_t)APP_CAL_PAYLOAD_BYTES);
+    for (i = 0u; i < INC_PARAM_GROUP_COUNT; i++) {
+        block[APP_CAL_HEADER_BYTES + i] = cal->origin[i];
+    }
+    app_params_pack(&cal->params, &block[APP_CAL_HEADER_BYTES + INC_PARAM_GROUP_COUNT]);
+    put16(block, (uint16_t)(APP_CAL_BLOCK_BYTES - 2u),
+          app_crc16(block, (uint16_t)(APP_CAL_BLOCK_BYTES - 2u)));
 }
 
 app_cal_slot_state_t app_cal_decode(const uint8_t block[APP_CAL_BLOCK_BYTES], app_cal_t *cal,
                                     uint16_t *generation)
 {
-    uint8_t pos;
     uint8_t i;
-    uint16_t crc_stored;
     for (i = 0u; i < 4u; i++) {
         if (block[i] != k_magic[i]) {
             return APP_CAL_SLOT_EMPTY;
         }
     }
-    crc_stored = (uint16_t)((uint16_t)block[APP_CAL_BLOCK_BYTES - 2u] |
-                            (uint16_t)((uint16_t)block[APP_CAL_BLOCK_BYTES - 1u] << 8u));
-    if (app_crc16(block, (uint16_t)(APP_CAL_BLOCK_BYTES - 2u)) != crc_stored) {
+    if (block[4] != (uint8_t)APP_CAL_VERSION ||
+        get16(block, 10u) != (uint16_t)APP_CAL_PAYLOAD_BYTES) {
+        return APP_CAL_SLOT_BAD_VERSION; /* another version: its CRC is elsewhere */
+    }
+    if (app_crc16(block, (uint16_t)(APP_CAL_BLOCK_BYTES - 2u)) !=
+        get16(block, (uint16_t)(APP_CAL_BLOCK_BYTES - 2u))) {
         return APP_CAL_SLOT_BAD_CRC;
     }
-    if (block[4] != (uint8_t)APP_CAL_VERSION || block[5] != (uint8_t)APP_CAL_PAYLOAD_BYTES) {
-        return APP_CAL_SLOT_BAD_VERSION;
+    if (get16(block, 8u) != INC_PARAMS_LAYOUT) {
+        return APP_CAL_SLOT_BAD_LAYOUT;
     }
-    pos = 6u;
-    *generation = get16(block, &pos);
-    cal->flags = block[8];
-    pos = 10u;
-    cal->accel.ax_offset_cnt = s16_of(get16(block, &pos));
-    cal->accel.ay_offset_cnt = s16_of(get16(block, &pos));
-    cal->accel.az_offset_cnt = s16_of(get16(block, &pos));
-    cal->gyro.gx_offset_cnt = s32_of(get32(block, &pos));
-    cal->gyro.gy_offset_cnt = s32_of(get32(block, &pos));
-    cal->gyro.gz_offset_cnt = s32_of(get32(block, &pos));
-    cal->mmc.offset_x_cnt = get32(block, &pos);
-    cal->mmc.offset_y_cnt = get32(block, &pos);
-    cal->mmc.offset_z_cnt = get32(block, &pos);
-    cal->mmc.scale_x = get16(block, &pos);
-    cal->mmc.scale_y = get16(block, &pos);
-    cal->mmc.scale_z = get16(block, &pos);
-    cal->bm.offset_x_cnt = s16_of(get16(block, &pos));
-    cal->bm.offset_y_cnt = s16_of(get16(block, &pos));
-    cal->bm.offset_z_cnt = s16_of(get16(block, &pos));
-    cal->bm.scale_x = get16(block, &pos);
-    cal->bm.scale_y = get16(block, &pos);
-    cal->bm.scale_z = get16(block, &pos);
+    *generation = get16(block, 6u);
+    for (i = 0u; i < INC_PARAM_GROUP_COUNT; i++) {
+        cal->origin[i] = block[APP_CAL_HEADER_BYTES + i];
+    }
+    app_params_unpack(&cal->params, &block[APP_CAL_HEADER_BYTES + INC_PARAM_GROUP_COUNT]);
     return APP_CAL_SLOT_VALID;
 }
 
@@ -176,6 +100,7 @@ app_cal_source_t app_calstore_load(app_cal_t *cal)
     uint8_t i;
     bool any_corrupt = false;
     bool any_read_error = false;
+    bool any_other_layout = false;
 
     app_cal_defaults(cal);
     s_slot = APP_CAL_NO_SLOT;
@@ -189,6 +114,9 @@ app_cal_source_t app_calstore_load(app_cal_t *cal)
         s_slot_state[i] = app_cal_decode(block, &cand[i], &gen[i]);
         if (s_slot_state[i] == APP_CAL_SLOT_BAD_CRC || s_slot_state[i] == APP_CAL_SLOT_BAD_VERSION) {
             any_corrupt = true;
+        }
+        if (s_slot_state[i] == APP_CAL_SLOT_BAD_LAYOUT) {
+            any_other_layout = true;
         }
     }
     for (i = 0u; i < 2u; i++) {
@@ -206,6 +134,9 @@ app_cal_source_t app_calstore_load(app_cal_t *cal)
     }
     if (any_read_error) {
         return APP_CAL_SRC_READ_ERROR;
+    }
+    if (any_other_layout && !any_corrupt) {
+        return APP_CAL_SRC_OTHER_LAYOUT;
     }
     return any_corrupt ? APP_CAL_SRC_CORRUPT : APP_CAL_SRC_NONE;
 }
@@ -283,6 +214,8 @@ const char *app_cal_source_name(app_cal_source_t src)
         return "defaults_stored_block_corrupt";
     case APP_CAL_SRC_READ_ERROR:
         return "defaults_eeprom_read_error";
+    case APP_CAL_SRC_OTHER_LAYOUT:
+        return "defaults_stored_block_of_another_design";
     default:
         return "unknown";
     }
@@ -299,6 +232,8 @@ const char *app_cal_slot_state_name(app_cal_slot_state_t st)
         return "bad_crc";
     case APP_CAL_SLOT_BAD_VERSION:
         return "bad_version";
+    case APP_CAL_SLOT_BAD_LAYOUT:
+        return "other_layout";
     case APP_CAL_SLOT_READ_ERROR:
         return "read_error";
     default:

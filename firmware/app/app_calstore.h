@@ -9,24 +9,21 @@
  * with generation + 1, so a power loss while saving leaves the previous
  * calibration readable. Load takes the valid slot of the newer generation.
  *
- * Calibration block (APP_CAL_BLOCK_BYTES = 60, little-endian):
+ * Calibration block (APP_CAL_BLOCK_BYTES, little-endian): the whole parameter
+ * set of the generated chains (inc_params_t, generated/inc_chain_types.h) and
+ * where each instance's parameters came from.
  *   0..3   magic "INCC"
  *   4      layout version (APP_CAL_VERSION)
- *   5      payload length (48)
+ *   5      0 (reserved)
  *   6..7   generation, uint16, wraps (newer = (int16)(a - b) > 0)
- *   8      flags: which parts were calibrated on the device
- *          bit0 MMC hard iron (a), bit1 MMC soft iron (b),
- *          bit2 BM hard iron (f), bit3 BM soft iron (g), bit4 IMU offsets (k)
- *   9      0 (reserved)
- *   10..15 accel offsets x, y, z: int16 sQ13.2 counts (inc_accel_offset_apply)
- *   16..27 gyro offsets x, y, z: int32 sQ13.18 counts (inc_gyro_offset_apply)
- *   28..39 MMC offsets x, y, z: uint32 uQ16.16 counts (inc_mmc_calibrate)
- *   40..45 MMC scales x, y, z: uint16 uQ3.13
- *   46..51 BM offsets x, y, z: int16 sQ13.2 counts (inc_bm_calibrate)
- *   52..57 BM scales x, y, z: uint16 uQ3.13
- *   58..59 CRC-16/CCITT-FALSE (app_crc16.h) over bytes 0..57
- * Parts not calibrated on the device hold the generated defaults
- * (generated/inc_defaults.h).
+ *   8..9   INC_PARAMS_LAYOUT: the generated parameter layout (keys, types,
+ *          formats); a block of another layout (another design) is refused
+ *   10..11 APP_CAL_PAYLOAD_BYTES
+ *   12..   origin of each parameter group (INC_PARAM_GROUPS order): 0 the
+ *          generated defaults, else the command letter that set it ('a', 'b',
+ *          'f', 'g', 'k' computed on the device, 'w' written by the host)
+ *   ..     every parameter in INC_PARAMS order, little-endian, its C type's size
+ *   last 2 CRC-16/CCITT-FALSE (app_crc16.h) over everything before it
  */
 #ifndef APP_CALSTORE_H
 #define APP_CALSTORE_H
@@ -34,33 +31,30 @@
 #include <stdint.h>
 
 #include "drv_status.h"
-#include "inc_blocks.h"
+#include "inc_chains.h"
 
 #define APP_CAL_SLOT_A_ADDR 0x00000UL
 #define APP_CAL_SLOT_B_ADDR 0x00100UL
 #define APP_CAL_AREA_END 0x00200UL /* the log starts here */
-#define APP_CAL_VERSION 1u
-#define APP_CAL_BLOCK_BYTES 60u
-#define APP_CAL_PAYLOAD_BYTES 48u
+#define APP_CAL_VERSION 2u
+#define APP_CAL_HEADER_BYTES 12u
+#define APP_CAL_PAYLOAD_BYTES (INC_PARAM_GROUP_COUNT + INC_PARAMS_BYTES)
+#define APP_CAL_BLOCK_BYTES (APP_CAL_HEADER_BYTES + APP_CAL_PAYLOAD_BYTES + 2u)
 
-#define APP_CAL_FLAG_MMC_HARD 0x01u
-#define APP_CAL_FLAG_MMC_SOFT 0x02u
-#define APP_CAL_FLAG_BM_HARD 0x04u
-#define APP_CAL_FLAG_BM_SOFT 0x08u
-#define APP_CAL_FLAG_IMU 0x10u
+/* where a parameter group's values came from */
+#define APP_CAL_ORIGIN_DEFAULT 0u /* the generated defaults */
+#define APP_CAL_ORIGIN_HOST 'w' /* written by the host (inclino device calibrate) */
 
 typedef struct {
-    inc_accel_offset_apply_params_t accel;
-    inc_gyro_offset_apply_params_t gyro;
-    inc_mmc_calibrate_params_t mmc;
-    inc_bm_calibrate_params_t bm;
-    uint8_t flags; /* APP_CAL_FLAG_* */
+    inc_params_t params;
+    uint8_t origin[INC_PARAM_GROUP_COUNT]; /* APP_CAL_ORIGIN_* or a command letter */
 } app_cal_t;
 
 typedef enum {
     APP_CAL_SRC_EEPROM = 0, /* a valid block was loaded */
     APP_CAL_SRC_NONE, /* no block stored: defaults */
     APP_CAL_SRC_CORRUPT, /* a block was there but its CRC/version failed: defaults */
+    APP_CAL_SRC_OTHER_LAYOUT, /* a valid block of another design's parameters: defaults */
     APP_CAL_SRC_READ_ERROR /* the EEPROM did not answer: defaults */
 } app_cal_source_t;
 
@@ -70,10 +64,11 @@ typedef enum {
     APP_CAL_SLOT_EMPTY, /* no magic (erased or reset) */
     APP_CAL_SLOT_BAD_CRC,
     APP_CAL_SLOT_BAD_VERSION,
+    APP_CAL_SLOT_BAD_LAYOUT, /* valid, but of another parameter layout (design) */
     APP_CAL_SLOT_READ_ERROR
 } app_cal_slot_state_t;
 
-/* The generated defaults, flags 0. */
+/* The generated defaults, every origin APP_CAL_ORIGIN_DEFAULT. */
 void app_cal_defaults(app_cal_t *cal);
 /* Block <-> struct (pure; used by load/save and the tests). */
 void app_cal_encode(const app_cal_t *cal, uint16_t generation, uint8_t block[APP_CAL_BLOCK_BYTES]);

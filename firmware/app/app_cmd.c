@@ -1,21 +1,24 @@
-/* app_cmd.c - terminal commands a..p, s, r (see app_cmd.h). */
+/* app_cmd.c - the terminal commands (see app_cmd.h).
+ *
+ * Every command that samples runs a generated chain (generated/inc_chains.h):
+ * the chain says which parts it reads, its CSV columns and results and how to
+ * print them (inc_field_t), and which parameters its batch writes. Nothing
+ * here names a block, a field or a format: switching design.toml's
+ * calibration path and regenerating changes what these commands compute. */
 #include "app_cmd.h"
 
 #include <stddef.h>
+#include <string.h>
 
+#include "app_crc16.h"
 #include "app_fmt.h"
-#include "app_imu.h"
 #include "app_log.h"
 #include "app_out.h"
-#include "drv_bm1422.h"
+#include "app_params.h"
+#include "app_sample.h"
 #include "drv_cat24m01.h"
-#include "drv_iim42652.h"
-#include "drv_mmc5633.h"
 #include "hal.h"
-#include "inc_blocks.h"
 
-/* unity scale factor of the magnetometer calibrate blocks (uQ3.13) */
-#define APP_MAG_SCALE_ONE 8192u
 /* slots `o` reads per poll while the ring has room for a line each */
 #define APP_CMD_DUMP_PER_POLL 8u
 /* `p`: an erased_pages=N progress line every this many erase steps (64 pages) */
@@ -23,6 +26,10 @@
 #define APP_CMD_ERASE_STEPS_PER_PAGE (DRV_CAT24M01_PAGE_BYTES / APP_LOG_ERASE_STEP_BYTES)
 /* bytes a result block may need; BEGIN and results wait for this much room */
 #define APP_CMD_RESULT_ROOM 768u
+/* `t`: room one sample's reply needs before its line is run */
+#define APP_CMD_PIL_ROOM 640u
+/* `w`: with no line for this long the write is abandoned (nothing stored) */
+#define APP_CMD_WRITE_TIMEOUT_MS 10000UL
 
 typedef enum { PH_IDLE = 0,
                PH_BEGIN,
@@ -30,98 +37,54 @@ typedef enum { PH_IDLE = 0,
                PH_FINISH } phase_t;
 
 typedef enum {
-    K_BATCH = 0, /* APP_CMD_BATCH_SAMPLES samples, red LED */
-    K_STREAM, /* until stopped */
+    K_BATCH = 0, /* a chain over APP_CMD_BATCH_SAMPLES samples, red LED */
+    K_STREAM, /* a chain until stopped */
     K_DUMP, /* o */
     K_ERASE, /* p: one erase step per pass, red LED */
-    K_INSTANT /* s, r: results only */
+    K_INSTANT, /* s, r, x: results only */
+    K_HELP, /* ?: one line per command while the ring has room */
+    K_LIST, /* s: the calibration, a group per pass while the ring has room */
+    K_PIL, /* t: the chain on raw samples sent by the host */
+    K_WRITE /* w: parameters sent by the host */
 } kind_t;
-
-/* what a magnetometer command does (a..e, f..j in the same order) */
-typedef enum {
-    MAG_HARD = 0, /* a f: min/max of the raw counts -> hard-iron offsets (1.11) */
-    MAG_SOFT, /* b g: min/max -> per-axis soft-iron scales (1.19)..(1.21) */
-    MAG_CHECK, /* c h: raw and hard-iron corrected (1.12) */
-    MAG_CAL, /* d i: calibrated (1.12) (1.22) */
-    MAG_COMPASS /* e j: calibrated x, y and the azimuth (2.12) */
-} mag_op_t;
-
-/* A magnetometer's calibrate-block parameters in one format-neutral view:
- * offsets hold the block's own raw value (off.u when its offset format is
- * unsigned, off.s when signed; see mag_desc_t.offset_signed). */
-typedef struct {
-    union {
-        uint32_t u[3];
-        int32_t s[3];
-    } off;
-    uint16_t scale[3]; /* uQ3.13 */
-} mag_params_t;
-
-/* One magnetometer: its names, formats and the bridges to its driver and its
- * generated blocks (written by APP_MAG_BLOCKS below). */
-typedef struct {
-    const char *part; /* part name in ERR lines */
-    const char *key; /* key prefix in `s` */
-    uint8_t cal_frac; /* fraction bits of the calibrate block's output */
-    uint8_t offset_frac; /* fraction bits of the offsets */
-    bool offset_signed;
-    uint8_t flag_hard; /* app_cal_t.flags bits a / b set */
-    uint8_t flag_soft;
-    drv_status_t (*measure)(int32_t raw[3]);
-    void (*minmax_init)(void);
-    void (*minmax)(const int32_t raw[3]);
-    int32_t (*extreme)(uint8_t axis, bool max); /* of the min/max block's state */
-    void (*hard_iron)(mag_params_t *p); /* offsets from the min/max */
-    void (*soft_iron)(mag_params_t *p); /* scale x, y from the min/max */
-    void (*load)(mag_params_t *p); /* from the calibration in use */
-    void (*save)(const mag_params_t *p); /* into the calibration in use */
-    void (*calibrate)(const mag_params_t *p, const int32_t raw[3], int16_t cal[3]);
-    uint16_t (*azimuth)(int16_t mx, int16_t my);
-} mag_desc_t;
-
-static const mag_desc_t k_mag_mmc;
-static const mag_desc_t k_mag_bm;
 
 typedef struct {
     char letter;
     kind_t kind;
     const char *name;
-    const char *header; /* CSV header, NULL when none */
-    const mag_desc_t *mag; /* magnetometer commands only */
-    uint8_t mag_op; /* mag_op_t */
+    const inc_chain_t *chain; /* the chain it runs, or NULL */
+    const char *help;
 } cmd_info_t;
 
-#define HDR_MAG_RAW "i,mx_raw,my_raw,mz_raw"
-#define HDR_MAG_HI "i,mx_hi,my_hi,mz_hi"
-#define HDR_MAG_CHECK "i,mx_raw,my_raw,mz_raw,mx_hi,my_hi,mz_hi"
-#define HDR_MAG_CAL "i,mx_cal,my_cal,mz_cal"
-#define HDR_MAG_COMPASS "i,mx_cal,my_cal,azimuth_deg"
-
 static const cmd_info_t k_cmds[] = {
-    {'a', K_BATCH, "mmc_hard_iron", HDR_MAG_RAW, &k_mag_mmc, MAG_HARD},
-    {'b', K_BATCH, "mmc_soft_iron", HDR_MAG_HI, &k_mag_mmc, MAG_SOFT},
-    {'c', K_BATCH, "mmc_hard_iron_check", HDR_MAG_CHECK, &k_mag_mmc, MAG_CHECK},
-    {'d', K_BATCH, "mmc_calibrated", HDR_MAG_CAL, &k_mag_mmc, MAG_CAL},
-    {'e', K_STREAM, "mmc_compass", HDR_MAG_COMPASS, &k_mag_mmc, MAG_COMPASS},
-    {'f', K_BATCH, "bm_hard_iron", HDR_MAG_RAW, &k_mag_bm, MAG_HARD},
-    {'g', K_BATCH, "bm_soft_iron", HDR_MAG_HI, &k_mag_bm, MAG_SOFT},
-    {'h', K_BATCH, "bm_hard_iron_check", HDR_MAG_CHECK, &k_mag_bm, MAG_CHECK},
-    {'i', K_BATCH, "bm_calibrated", HDR_MAG_CAL, &k_mag_bm, MAG_CAL},
-    {'j', K_STREAM, "bm_compass", HDR_MAG_COMPASS, &k_mag_bm, MAG_COMPASS},
-    {'k', K_BATCH, "imu_offsets", "i,ax_raw,ay_raw,az_raw,gx_raw,gy_raw,gz_raw", NULL, MAG_HARD},
-    {'l', K_BATCH, "imu_calibrated",
-     "i,ax_raw,ay_raw,az_raw,ax_cal,ay_cal,az_cal,gx_raw,gy_raw,gz_raw,gx_cal,gy_cal,gz_cal",
-     NULL, MAG_HARD},
-    {'m', K_STREAM, "tilt", "i,ax_cal,ay_cal,az_cal,tilt_deg", NULL, MAG_HARD},
-    {'n', K_STREAM, "azimuth", "i,cf_azimuth_deg,mmc_azimuth_deg,gyro_rect_deg,gyro_trap_deg", NULL, MAG_HARD},
-    {'o', K_DUMP, "log_read", "slot,seq,type,index,value_deg,time_ms", NULL, MAG_HARD},
-    {'p', K_ERASE, "eeprom_erase", NULL, NULL, MAG_HARD},
-    {'s', K_INSTANT, "calibration_print", NULL, NULL, MAG_HARD},
-    {'r', K_INSTANT, "calibration_reset", NULL, NULL, MAG_HARD},
+    {'a', K_BATCH, "mmc_hard_iron", &INC_CHAIN_MMC_HARD_IRON, "MMC hard-iron offsets (1.11): turn the board 360 deg about z"},
+    {'b', K_BATCH, "mmc_soft_iron", &INC_CHAIN_MMC_SOFT_IRON, "MMC per-axis soft-iron scales (1.19)..(1.21): turn 360 deg"},
+    {'c', K_BATCH, "mmc_hard_iron_check", &INC_CHAIN_MMC_HARD_IRON_CHECK, "MMC raw and hard-iron corrected (1.12)"},
+    {'d', K_BATCH, "mmc_calibrated", &INC_CHAIN_MMC_CALIBRATED, "MMC calibrated counts, the design's calibration"},
+    {'e', K_STREAM, "mmc_compass", &INC_CHAIN_MMC_COMPASS, "stream: MMC calibrated x, y and azimuth (2.12); e stops"},
+    {'f', K_BATCH, "bm_hard_iron", &INC_CHAIN_BM_HARD_IRON, "BM hard-iron offsets (1.11): turn the board 360 deg about z"},
+    {'g', K_BATCH, "bm_soft_iron", &INC_CHAIN_BM_SOFT_IRON, "BM per-axis soft-iron scales (1.19)..(1.21): turn 360 deg"},
+    {'h', K_BATCH, "bm_hard_iron_check", &INC_CHAIN_BM_HARD_IRON_CHECK, "BM raw and hard-iron corrected (1.12)"},
+    {'i', K_BATCH, "bm_calibrated", &INC_CHAIN_BM_CALIBRATED, "BM calibrated counts, the design's calibration"},
+    {'j', K_STREAM, "bm_compass", &INC_CHAIN_BM_COMPASS, "stream: BM calibrated x, y and azimuth (2.12); j stops"},
+    {'k', K_BATCH, "imu_offsets", &INC_CHAIN_IMU_OFFSETS, "accel and gyro offsets at rest (1.4) (1.8): board flat and still"},
+    {'l', K_BATCH, "imu_calibrated", &INC_CHAIN_IMU_CALIBRATED, "IMU raw and calibrated counts"},
+    {'m', K_STREAM, "tilt", &INC_CHAIN_TILT, "stream: calibrated accel and the tilt (2.7); m stops"},
+    {'n', K_STREAM, "azimuth", &INC_CHAIN_AZIMUTH, "stream: filter (4.8), MMC, gyro (2.9) (2.10), tilt-compensated azimuths; n stops"},
+    {'o', K_DUMP, "log_read", NULL, "print the EEPROM log"},
+    {'p', K_ERASE, "eeprom_erase", NULL, "erase the log (the calibration is kept)"},
+    {'s', K_LIST, "calibration_print", NULL, "print the calibration in use and where each part came from"},
+    {'r', K_INSTANT, "calibration_reset", NULL, "reset the stored calibration to the generated defaults"},
+    {'w', K_WRITE, "calibration_write", NULL, "write parameters: key=value lines, then crc=XXXX (inclino device calibrate)"},
+    {'t', K_PIL, "processor_in_the_loop", &INC_CHAIN_DEVICE, "processor in the loop: raw samples in, the chain's outputs out; t ends"},
+    {'x', K_INSTANT, "exact_output", NULL, "toggle exact output: every value as its integer (Q format, binary angle)"},
+    {'?', K_HELP, "help", NULL, "this list"},
 };
+#define APP_CMD_COUNT (sizeof k_cmds / sizeof k_cmds[0])
 
 static app_cal_t *s_cal;
 static app_cal_source_t s_source;
+static bool s_exact;
 
 static struct {
     const cmd_info_t *info;
@@ -132,24 +95,26 @@ static struct {
     bool failed;
     const char *fail_part;
     drv_status_t fail_status;
+    inc_raw_t raw;
+    inc_chain_state_any_t st;
+    inc_chain_out_any_t out;
     union {
+        inc_chain_result_any_t res;
         struct {
-            union {
-                inc_mmc_minmax_state_t mmc;
-                inc_bm_minmax_state_t bm;
-            } mm;
-            int16_t hi_min[3]; /* hard-iron corrected extremes (b, g) */
-            int16_t hi_max[3];
-        } mag;
+            char line[APP_CMD_DATA_LINE_MAX + 1u];
+            bool pending;
+            uint32_t worst_us;
+            uint16_t refused;
+        } pil;
         struct {
-            inc_accel_offset_accumulate_state_t acc;
-            inc_gyro_offset_accumulate_state_t gyr;
-        } imu;
-        struct {
-            inc_comp_filter_state_t cf;
-            inc_gyro_rect_state_t rect;
-            inc_gyro_trap_state_t trap;
-        } az;
+            app_cal_t cal; /* the calibration in use with the lines applied */
+            uint16_t crc;
+            uint16_t lines;
+            uint16_t refused;
+            uint8_t written[INC_PARAM_GROUP_COUNT];
+            uint32_t last_ms;
+            bool crc_ok;
+        } write;
         struct {
             uint16_t slot;
             uint16_t end;
@@ -161,6 +126,7 @@ static struct {
             uint16_t step; /* steps done (app_log_erase_step) */
             drv_status_t status;
         } erase;
+        uint8_t help_index;
     } u;
 } s_job;
 
@@ -180,12 +146,17 @@ app_cal_source_t app_cmd_cal_source(void)
 static const cmd_info_t *find(char c)
 {
     size_t i;
-    for (i = 0u; i < sizeof k_cmds / sizeof k_cmds[0]; i++) {
+    for (i = 0u; i < APP_CMD_COUNT; i++) {
         if (k_cmds[i].letter == c) {
             return &k_cmds[i];
         }
     }
     return NULL;
+}
+
+bool app_cmd_exists(char c)
+{
+    return find(c) != NULL;
 }
 
 char app_cmd_running(void)
@@ -197,6 +168,17 @@ bool app_cmd_is_stream(char c)
 {
     const cmd_info_t *info = find(c);
     return info != NULL && info->kind == K_STREAM;
+}
+
+bool app_cmd_takes_lines(void)
+{
+    return s_job.phase == PH_RUN && s_job.info != NULL &&
+           (s_job.info->kind == K_PIL || s_job.info->kind == K_WRITE);
+}
+
+bool app_cmd_exact(void)
+{
+    return s_exact;
 }
 
 void app_cmd_stop(void)
@@ -238,43 +220,48 @@ static void res_u32(const char *key, uint32_t v)
     (void)app_out_line(&l);
 }
 
-static void res_sfix(const char *key, int32_t raw, uint8_t frac, uint8_t dec)
+/* "<group>.<what>=" */
+static void group_key(app_line_t *l, uint8_t g, const char *what)
+{
+    app_line_begin(l);
+    app_line_str(l, INC_PARAM_GROUPS[g].name);
+    app_line_char(l, '.');
+    app_line_str(l, what);
+    app_line_char(l, '=');
+}
+
+static void print_origin(uint8_t g)
 {
     app_line_t l;
-    app_line_begin(&l);
-    app_line_key(&l, key);
-    app_line_sfix(&l, raw, frac, dec);
+    const uint8_t o = s_cal->origin[g];
+    group_key(&l, g, "origin");
+    if (o == APP_CAL_ORIGIN_DEFAULT) {
+        app_line_str(&l, "default");
+    } else if (o == (uint8_t)APP_CAL_ORIGIN_HOST) {
+        app_line_str(&l, "host");
+    } else if (o >= (uint8_t)'a' && o <= (uint8_t)'z') {
+        app_line_str(&l, "command_");
+        app_line_char(&l, (char)o);
+    } else {
+        app_line_str(&l, "unknown");
+    }
     (void)app_out_line(&l);
 }
 
-static void csv_i(app_line_t *l, int32_t v)
+/* Every parameter of group g: "<key>=<value>" (exact mode: its integer). */
+static void print_group(uint8_t g)
 {
-    app_line_char(l, ',');
-    app_line_i32(l, v);
-}
-
-static void csv_sfix(app_line_t *l, int32_t raw, uint8_t frac, uint8_t dec)
-{
-    app_line_char(l, ',');
-    app_line_sfix(l, raw, frac, dec);
-}
-
-static void csv_deg16(app_line_t *l, uint16_t bam)
-{
-    app_line_char(l, ',');
-    app_line_bam16_deg(l, bam);
-}
-
-static void csv_deg32(app_line_t *l, uint32_t bam)
-{
-    app_line_char(l, ',');
-    app_line_bam32_deg(l, bam);
-}
-
-static void line_start(app_line_t *l)
-{
-    app_line_begin(l);
-    app_line_u32(l, s_job.n);
+    uint8_t k;
+    for (k = 0u; k < INC_PARAM_COUNT; k++) {
+        app_line_t l;
+        if (INC_PARAMS[k].group != g) {
+            continue;
+        }
+        app_line_begin(&l);
+        app_line_key(&l, INC_PARAMS[k].key);
+        app_line_param(&l, &s_cal->params, k, s_exact);
+        (void)app_out_line(&l);
+    }
 }
 
 static void fail(const char *part, drv_status_t st)
@@ -284,14 +271,13 @@ static void fail(const char *part, drv_status_t st)
     s_job.fail_status = st;
 }
 
-static void store_result(uint8_t flag)
+static void store(void)
 {
-    drv_status_t st;
-    s_cal->flags = (uint8_t)(s_cal->flags | flag);
-    st = app_calstore_save(s_cal);
+    const drv_status_t st = app_calstore_save(s_cal);
     if (st == DRV_OK) {
         s_source = APP_CAL_SRC_EEPROM;
         res_str("stored", "yes");
+        res_u32("generation", app_calstore_generation());
     } else {
         app_line_t l;
         app_line_begin(&l);
@@ -302,463 +288,310 @@ static void store_result(uint8_t flag)
     }
 }
 
-/* --- magnetometers (a..e MMC5633, f..j BM1422) ------------------------------
- * One implementation for both; each magnetometer is a const descriptor
- * (mag_desc_t) whose functions bridge the generic int32_t / mag_params_t view
- * to its generated blocks' own types. The generated blocks of every
- * magnetometer share their field names, so APP_MAG_BLOCKS writes the bridge
- * for a block prefix; a third magnetometer is one APP_MAG_BLOCKS line, one
- * descriptor and its five k_cmds rows (and its state in s_job.u.mag.mm). */
+/* --- chains (a..n) ------------------------------------------------------------ */
 
-static bool mag_read(const mag_desc_t *d, int32_t raw[3])
+static void chain_header(const inc_chain_t *c)
 {
-    const drv_status_t st = d->measure(raw);
+    app_line_t l;
+    uint8_t k;
+    app_line_begin(&l);
+    app_line_char(&l, 'i');
+    for (k = 0u; k < c->n_outputs; k++) {
+        app_line_char(&l, ',');
+        app_line_str(&l, c->outputs[k].name);
+    }
+    (void)app_out_line(&l);
+}
+
+static void chain_sample(const inc_chain_t *c)
+{
+    const char *part = "";
+    const drv_status_t st = app_sample_read(c->sensors, &s_job.raw, &part);
+    app_line_t l;
+    uint8_t k;
     if (st != DRV_OK) {
-        fail(d->part, st);
+        fail(part, st);
+        return;
+    }
+    inc_chain_step(c->id, &s_job.st, &s_cal->params, &s_job.raw, &s_job.out);
+    app_line_begin(&l);
+    app_line_u32(&l, s_job.n);
+    for (k = 0u; k < c->n_outputs; k++) {
+        app_line_char(&l, ',');
+        app_line_field(&l, &s_job.out, &c->outputs[k], s_exact);
+    }
+    (void)app_out_line(&l);
+}
+
+/* After a batch: its results; the parameters it wrote, stored. */
+static void chain_finish(const inc_chain_t *c)
+{
+    uint8_t k;
+    if (c->batch == 0u) {
+        /* what the chain ran with */
+        for (k = 0u; k < c->n_uses; k++) {
+            print_origin(c->uses[k]);
+            print_group(c->uses[k]);
+        }
+        return;
+    }
+    inc_chain_finish(c->id, &s_job.st, &s_cal->params, &s_job.u.res);
+    for (k = 0u; k < c->n_results; k++) {
+        app_line_t l;
+        app_line_begin(&l);
+        app_line_key(&l, c->results[k].name);
+        app_line_field(&l, &s_job.u.res, &c->results[k], s_exact);
+        (void)app_out_line(&l);
+    }
+    for (k = 0u; k < c->n_writes; k++) {
+        const uint8_t g = c->writes[k];
+        app_line_t l;
+        s_cal->origin[g] = (uint8_t)s_job.info->letter;
+        group_key(&l, g, "written");
+        /* a group off the design's path is kept for the commands that use it
+         * (c, h) but does not change the compass */
+        app_line_str(&l, (INC_PARAM_GROUPS[g].in_use != 0u) ? "in_use" : "not_on_design_path");
+        (void)app_out_line(&l);
+    }
+    store();
+}
+
+/* --- t: processor in the loop -------------------------------------------------- */
+
+static void pil_refuse(uint8_t field, const char *why)
+{
+    app_line_t l;
+    app_line_begin(&l);
+    app_line_str(&l, "ERR t field ");
+    app_line_str(&l, (field < INC_RAW_COUNT) ? INC_RAW_NAMES[field] : "(extra)");
+    app_line_str(&l, " (position ");
+    app_line_u32(&l, (uint32_t)field + 1u);
+    app_line_str(&l, "): ");
+    app_line_str(&l, why);
+    (void)app_out_line(&l);
+    s_job.u.pil.refused++;
+}
+
+/* One line "v1,...,v12" (INC_RAW_NAMES order) into s_job.raw; false: refused. */
+static bool pil_parse(const char *text)
+{
+    uint8_t field = 0u;
+    const char *p = text;
+    for (;;) {
+        const char *end = strchr(p, ',');
+        const uint8_t len = (uint8_t)((end != NULL) ? (size_t)(end - p) : strlen(p));
+        uint32_t bits = 0u;
+        int8_t got;
+        if (field >= INC_RAW_COUNT) {
+            pil_refuse(field, "more fields than raw channels");
+            return false;
+        }
+        got = app_parse_int(p, len, INC_CT_INT32, &bits);
+        if (got != 0) {
+            pil_refuse(field, (len == 0u) ? "empty" : "not an integer");
+            return false;
+        }
+        if (inc_raw_set(&s_job.raw, field, (int32_t)bits) != 0) {
+            pil_refuse(field, "outside the channel's range (models/system.py raw_sources)");
+            return false;
+        }
+        field++;
+        if (end == NULL) {
+            break;
+        }
+        p = end + 1;
+    }
+    if (field != INC_RAW_COUNT) {
+        pil_refuse(field, "missing");
         return false;
     }
     return true;
 }
 
-/* Bridge functions of the magnetometer whose generated blocks are inc_PFX_*:
- * DRV_MEASURE/DRV_SAMPLE its driver, RAW_T the blocks' count type, OFF the
- * mag_params_t.off member its calibrate block's offset format uses (u or s)
- * and OFF_T that format's C type. */
-#define APP_MAG_BLOCKS(PFX, DRV_MEASURE, DRV_SAMPLE, RAW_T, OFF, OFF_T)                    \
-    static drv_status_t PFX##_measure(int32_t raw[3])                                      \
-    {                                                                                       \
-        DRV_SAMPLE m;                                                                       \
-        const drv_status_t st = DRV_MEASURE(&m);                                            \
-        raw[0] = m.raw[0];                                                                  \
-        raw[1] = m.raw[1];                                                                  \
-        raw[2] = m.raw[2];                                                                  \
-        return st;                                                                          \
-    }                                                                                       \
-    static void PFX##_minmax_init(void)                                                     \
-    {                                                                                       \
-        inc_##PFX##_minmax_init(&s_job.u.mag.mm.PFX);                                       \
-    }                                                                                       \
-    static void PFX##_minmax(const int32_t raw[3])                                          \
-    {                                                                                       \
-        inc_##PFX##_minmax_in_t in;                                                         \
-        inc_##PFX##_minmax_out_t out;                                                       \
-        in.mx_cnt = (RAW_T)raw[0];                                                          \
-        in.my_cnt = (RAW_T)raw[1];                                                          \
-        in.mz_cnt = (RAW_T)raw[2];                                                          \
-        inc_##PFX##_minmax_step(&s_job.u.mag.mm.PFX, &in, &out); /* (1.11) (1.19) */        \
-    }                                                                                       \
-    static int32_t PFX##_extreme(uint8_t axis, bool max)                                   \
-    {                                                                                       \
-        const inc_##PFX##_minmax_state_t *mm = &s_job.u.mag.mm.PFX;                         \
-        if (axis == 0u) {                                                                   \
-            return max ? mm->max_x_cnt : mm->min_x_cnt;                                     \
-        }                                                                                   \
-        if (axis == 1u) {                                                                   \
-            return max ? mm->max_y_cnt : mm->min_y_cnt;                                     \
-        }                                                                                   \
-        return max ? mm->max_z_cnt : mm->min_z_cnt;                                         \
-    }                                                                                       \
-    static void PFX##_hard_iron(mag_params_t *p)                                            \
-    {                                                                                       \
-        const inc_##PFX##_minmax_state_t *mm = &s_job.u.mag.mm.PFX;                         \
-        inc_##PFX##_hard_iron_in_t in;                                                      \
-        inc_##PFX##_hard_iron_out_t out;                                                    \
-        in.min_x_cnt = mm->min_x_cnt;                                                       \
-        in.min_y_cnt = mm->min_y_cnt;                                                       \
-        in.min_z_cnt = mm->min_z_cnt;                                                       \
-        in.max_x_cnt = mm->max_x_cnt;                                                       \
-        in.max_y_cnt = mm->max_y_cnt;                                                       \
-        in.max_z_cnt = mm->max_z_cnt;                                                       \
-        inc_##PFX##_hard_iron_step(&in, &out); /* (1.11) */                                 \
-        p->off.OFF[0] = out.offset_x_cnt;                                                       \
-        p->off.OFF[1] = out.offset_y_cnt;                                                       \
-        p->off.OFF[2] = out.offset_z_cnt;                                                       \
-    }                                                                                       \
-    static void PFX##_soft_iron(mag_params_t *p)                                            \
-    {                                                                                       \
-        const inc_##PFX##_minmax_state_t *mm = &s_job.u.mag.mm.PFX;                         \
-        inc_##PFX##_soft_iron_in_t in;                                                      \
-        inc_##PFX##_soft_iron_out_t out;                                                    \
-        in.min_x_cnt = mm->min_x_cnt;                                                       \
-        in.min_y_cnt = mm->min_y_cnt;                                                       \
-        in.max_x_cnt = mm->max_x_cnt;                                                       \
-        in.max_y_cnt = mm->max_y_cnt;                                                       \
-        inc_##PFX##_soft_iron_step(&in, &out); /* (1.19) (1.20) (1.21) */                   \
-        p->scale[0] = out.scale_x;                                                          \
-        p->scale[1] = out.scale_y;                                                          \
-    }                                                                                       \
-    static void PFX##_load(mag_params_t *p)                                                 \
-    {                                                                                       \
-        const inc_##PFX##_calibrate_params_t *c = &s_cal->PFX;                              \
-        p->off.OFF[0] = c->offset_x_cnt;                                                        \
-        p->off.OFF[1] = c->offset_y_cnt;                                                        \
-        p->off.OFF[2] = c->offset_z_cnt;                                                        \
-        p->scale[0] = c->scale_x;                                                           \
-        p->scale[1] = c->scale_y;                                                           \
-        p->scale[2] = c->scale_z;                                                           \
-    }                                                                                       \
-    static void PFX##_params(const mag_params_t *p, inc_##PFX##_calibrate_params_t *c)      \
-    {                                                                                       \
-        c->offset_x_cnt = (OFF_T)p->off.OFF[0];                                                 \
-        c->offset_y_cnt = (OFF_T)p->off.OFF[1];                                                 \
-        c->offset_z_cnt = (OFF_T)p->off.OFF[2];                                                 \
-        c->scale_x = p->scale[0];                                                           \
-        c->scale_y = p->scale[1];                                                           \
-        c->scale_z = p->scale[2];                                                           \
-    }                                                                                       \
-    static void PFX##_save(const mag_params_t *p)                                           \
-    {                                                                                       \
-        PFX##_params(p, &s_cal->PFX);                                                       \
-    }                                                                                       \
-    static void PFX##_calibrate(const mag_params_t *p, const int32_t raw[3], int16_t cal[3]) \
-    {                                                                                       \
-        inc_##PFX##_calibrate_params_t c;                                                   \
-        inc_##PFX##_calibrate_in_t in;                                                      \
-        inc_##PFX##_calibrate_out_t out;                                                    \
-        PFX##_params(p, &c);                                                                \
-        in.mx_cnt = (RAW_T)raw[0];                                                          \
-        in.my_cnt = (RAW_T)raw[1];                                                          \
-        in.mz_cnt = (RAW_T)raw[2];                                                          \
-        inc_##PFX##_calibrate_step(&c, &in, &out); /* (1.12) (1.22) */                      \
-        cal[0] = out.mx_cal_cnt;                                                            \
-        cal[1] = out.my_cal_cnt;                                                            \
-        cal[2] = out.mz_cal_cnt;                                                            \
-    }                                                                                       \
-    static uint16_t PFX##_azimuth(int16_t mx, int16_t my)                                   \
-    {                                                                                       \
-        inc_##PFX##_azimuth_in_t in;                                                        \
-        inc_##PFX##_azimuth_out_t out;                                                      \
-        in.mx_cnt = mx;                                                                     \
-        in.my_cnt = my;                                                                     \
-        inc_##PFX##_azimuth_step(&in, &out); /* (2.12) */                                   \
-        return out.azimuth_deg;                                                             \
+/* The chain on one sample: "<i>,<k>,<values from k>..." lines, then "<i>,us,<t>". */
+static void pil_sample(const inc_chain_t *c)
+{
+    uint32_t t0;
+    uint32_t us;
+    uint8_t k = 0u;
+    t0 = hal_micros();
+    inc_chain_step(c->id, &s_job.st, &s_cal->params, &s_job.raw, &s_job.out);
+    us = hal_micros() - t0;
+    if (us > s_job.u.pil.worst_us) {
+        s_job.u.pil.worst_us = us;
     }
-
-/* MMC5633: counts uQ16.0 offset binary, offsets uQ16.16, calibrated sQ13.2 */
-APP_MAG_BLOCKS(mmc, drv_mmc5633_measure, drv_mmc5633_sample_t, uint16_t, u, uint32_t)
-/* BM1422: counts sQ15.0, offsets sQ13.2, calibrated sQ14.1 */
-APP_MAG_BLOCKS(bm, drv_bm1422_measure, drv_bm1422_sample_t, int16_t, s, int16_t)
-
-#define APP_MAG_DESC(PFX)                                                                  \
-    .measure = PFX##_measure, .minmax_init = PFX##_minmax_init, .minmax = PFX##_minmax,   \
-    .extreme = PFX##_extreme, .hard_iron = PFX##_hard_iron, .soft_iron = PFX##_soft_iron, \
-    .load = PFX##_load, .save = PFX##_save, .calibrate = PFX##_calibrate,                 \
-    .azimuth = PFX##_azimuth
-
-static const mag_desc_t k_mag_mmc = {
-    .part = "mmc5633",
-    .key = "mmc",
-    .cal_frac = 2u,
-    .offset_frac = 16u,
-    .offset_signed = false,
-    .flag_hard = APP_CAL_FLAG_MMC_HARD,
-    .flag_soft = APP_CAL_FLAG_MMC_SOFT,
-    APP_MAG_DESC(mmc),
-};
-
-static const mag_desc_t k_mag_bm = {
-    .part = "bm1422",
-    .key = "bm",
-    .cal_frac = 1u,
-    .offset_frac = 2u,
-    .offset_signed = true,
-    .flag_hard = APP_CAL_FLAG_BM_HARD,
-    .flag_soft = APP_CAL_FLAG_BM_SOFT,
-    APP_MAG_DESC(bm),
-};
-
-/* "[prefix_]name_<axis>=" */
-static void mag_key(app_line_t *l, const char *prefix, const char *name, uint8_t axis)
-{
-    app_line_begin(l);
-    if (prefix != NULL) {
-        app_line_str(l, prefix);
-        app_line_char(l, '_');
-    }
-    app_line_str(l, name);
-    app_line_char(l, '_');
-    app_line_char(l, (char)('x' + (char)axis));
-    app_line_char(l, '=');
-}
-
-/* "name_<axis>=" and v / 2^frac with frac decimals (exact) */
-static void mag_res(const char *name, uint8_t axis, int32_t v, uint8_t frac)
-{
-    app_line_t l;
-    mag_key(&l, NULL, name, axis);
-    app_line_sfix(&l, v, frac, frac);
-    (void)app_out_line(&l);
-}
-
-/* offset_x..z in the calibrate block's format, 2 decimals */
-static void mag_print_offsets(const mag_desc_t *d, const char *prefix, const mag_params_t *p)
-{
-    app_line_t l;
-    uint8_t i;
-    for (i = 0u; i < 3u; i++) {
-        mag_key(&l, prefix, "offset", i);
-        if (d->offset_signed) {
-            app_line_sfix(&l, p->off.s[i], d->offset_frac, 2u);
-        } else {
-            app_line_ufix(&l, p->off.u[i], d->offset_frac, 2u);
+    while (k < c->n_outputs) {
+        app_line_t l;
+        app_line_begin(&l);
+        app_line_u32(&l, s_job.n);
+        app_line_char(&l, ',');
+        app_line_u32(&l, k);
+        while (k < c->n_outputs && l.len < (uint8_t)(APP_LINE_MAX - 16u)) {
+            app_line_char(&l, ',');
+            app_line_field(&l, &s_job.out, &c->outputs[k], true);
+            k++;
         }
         (void)app_out_line(&l);
     }
-}
-
-/* scale_x..z, uQ3.13, 4 decimals */
-static void mag_print_scales(const char *prefix, const mag_params_t *p)
-{
-    app_line_t l;
-    uint8_t i;
-    for (i = 0u; i < 3u; i++) {
-        mag_key(&l, prefix, "scale", i);
-        app_line_ufix(&l, p->scale[i], 13u, 4u);
+    {
+        app_line_t l;
+        app_line_begin(&l);
+        app_line_u32(&l, s_job.n);
+        app_line_str(&l, ",us,");
+        app_line_u32(&l, us);
         (void)app_out_line(&l);
     }
+    s_job.n++;
 }
 
-static void track_minmax(int16_t *mn, int16_t *mx, const int16_t v[3], bool first)
+static void pil_run(void)
 {
-    uint8_t i;
-    for (i = 0u; i < 3u; i++) {
-        if (first || v[i] < mn[i]) {
-            mn[i] = v[i];
-        }
-        if (first || v[i] > mx[i]) {
-            mx[i] = v[i];
-        }
-    }
-}
-
-static void mag_sample(const mag_desc_t *d, mag_op_t op)
-{
-    int32_t raw[3];
-    int16_t cal[3];
-    mag_params_t p;
-    app_line_t l;
-    uint8_t i;
-
-    if (!mag_read(d, raw)) {
+    if (s_job.stop) {
+        s_job.phase = PH_FINISH;
         return;
     }
-    line_start(&l);
-    d->load(&p);
-    if (op == MAG_HARD || op == MAG_SOFT) {
-        d->minmax(raw); /* (1.11) (1.19) */
+    if (!s_job.u.pil.pending || app_out_free() < APP_CMD_PIL_ROOM) {
+        return;
     }
-    if (op == MAG_HARD || op == MAG_CHECK) {
-        for (i = 0u; i < 3u; i++) {
-            csv_i(&l, raw[i]);
-        }
+    s_job.u.pil.pending = false;
+    if (pil_parse(s_job.u.pil.line)) {
+        pil_sample(s_job.info->chain);
     }
-    if (op != MAG_HARD) {
-        if (op == MAG_SOFT || op == MAG_CHECK) {
-            /* the calibration in use with unity scales: hard iron only (1.12) */
-            p.scale[0] = APP_MAG_SCALE_ONE;
-            p.scale[1] = APP_MAG_SCALE_ONE;
-            p.scale[2] = APP_MAG_SCALE_ONE;
-        }
-        d->calibrate(&p, raw, cal); /* (1.12) (1.22) */
-        if (op == MAG_SOFT) {
-            track_minmax(s_job.u.mag.hi_min, s_job.u.mag.hi_max, cal, s_job.n == 0u);
-        }
-        csv_sfix(&l, cal[0], d->cal_frac, d->cal_frac);
-        csv_sfix(&l, cal[1], d->cal_frac, d->cal_frac);
-        if (op == MAG_COMPASS) {
-            csv_deg16(&l, d->azimuth(cal[0], cal[1])); /* (2.12) */
-        } else {
-            csv_sfix(&l, cal[2], d->cal_frac, d->cal_frac);
-        }
-    }
-    (void)app_out_line(&l);
 }
 
-static void mag_finish(const mag_desc_t *d, mag_op_t op)
-{
-    mag_params_t p;
-    uint8_t i;
+/* --- w: parameters from the host ------------------------------------------------ */
 
-    d->load(&p);
-    if (op == MAG_HARD) {
-        d->hard_iron(&p); /* (1.11) */
-        for (i = 0u; i < 3u; i++) {
-            mag_res("max", i, d->extreme(i, true), 0u);
-            mag_res("min", i, d->extreme(i, false), 0u);
+static void write_refuse(const char *what, const char *text, uint8_t len)
+{
+    app_line_t l;
+    app_line_begin(&l);
+    app_line_str(&l, "ERR w line ");
+    app_line_u32(&l, (uint32_t)s_job.u.write.lines);
+    app_line_str(&l, ": ");
+    app_line_str(&l, what);
+    app_line_str(&l, " '");
+    while (len > 0u && *text != '\0') {
+        app_line_char(&l, *text);
+        text++;
+        len--;
+    }
+    app_line_char(&l, '\'');
+    (void)app_out_line(&l);
+    s_job.u.write.refused++;
+}
+
+static uint8_t hexval(char c)
+{
+    if (c >= '0' && c <= '9') {
+        return (uint8_t)(c - '0');
+    }
+    if (c >= 'A' && c <= 'F') {
+        return (uint8_t)(c - 'A' + 10);
+    }
+    if (c >= 'a' && c <= 'f') {
+        return (uint8_t)(c - 'a' + 10);
+    }
+    return 0xFFu;
+}
+
+/* "crc=XXXX": the end of the write. */
+static void write_crc(const char *hex)
+{
+    uint16_t v = 0u;
+    uint8_t i;
+    for (i = 0u; i < 4u; i++) {
+        const uint8_t h = hexval(hex[i]);
+        if (h == 0xFFu) {
+            write_refuse("crc is not 4 hex digits", hex, 8u);
+            s_job.phase = PH_FINISH;
+            return;
         }
-        mag_print_offsets(d, NULL, &p);
-        d->save(&p);
-        store_result(d->flag_hard);
-    } else if (op == MAG_SOFT) {
-        d->soft_iron(&p); /* (1.19) (1.20) (1.21): scale_x, scale_y; z kept */
-        for (i = 0u; i < 3u; i++) {
-            mag_res("max", i, s_job.u.mag.hi_max[i], d->cal_frac);
-            mag_res("min", i, s_job.u.mag.hi_min[i], d->cal_frac);
-        }
-        /* delta = (max - min) / 2 (1.19): the raw span printed with one
-         * binary fraction bit, i.e. exactly halved */
-        for (i = 0u; i < 3u; i++) {
-            mag_res("delta", i, d->extreme(i, true) - d->extreme(i, false), 1u);
-        }
-        mag_print_scales(NULL, &p);
-        d->save(&p);
-        store_result(d->flag_soft);
+        v = (uint16_t)((uint16_t)(v << 4u) | h);
+    }
+    if (hex[4] != '\0') {
+        write_refuse("crc is not 4 hex digits", hex, 8u);
+    } else if (v != s_job.u.write.crc) {
+        write_refuse("crc mismatch over the key=value lines, sent", hex, 4u);
     } else {
-        mag_print_offsets(d, NULL, &p);
-        if (op != MAG_CHECK) {
-            mag_print_scales(NULL, &p);
-        }
+        s_job.u.write.crc_ok = true;
     }
+    s_job.phase = PH_FINISH;
 }
 
-/* --- IIM-42652 (k..n) --------------------------------------------------------- */
-
-static bool imu_read(drv_iim42652_sample_t *s)
+static void write_line(const char *text)
 {
-    const drv_status_t st = drv_iim42652_read(s);
-    if (st != DRV_OK) {
-        fail("iim42652", st);
-        return false;
-    }
-    return true;
-}
-
-static void print_imu_offsets(void)
-{
-    res_sfix("accel_offset_x", s_cal->accel.ax_offset_cnt, 2u, 2u);
-    res_sfix("accel_offset_y", s_cal->accel.ay_offset_cnt, 2u, 2u);
-    res_sfix("accel_offset_z", s_cal->accel.az_offset_cnt, 2u, 2u);
-    res_sfix("gyro_offset_x", s_cal->gyro.gx_offset_cnt, 18u, 4u);
-    res_sfix("gyro_offset_y", s_cal->gyro.gy_offset_cnt, 18u, 4u);
-    res_sfix("gyro_offset_z", s_cal->gyro.gz_offset_cnt, 18u, 4u);
-}
-
-static void imu_sample(char c)
-{
-    drv_iim42652_sample_t s;
-    app_line_t l;
-    uint8_t i;
-
-    if (!imu_read(&s)) {
+    const char *eq = strchr(text, '=');
+    const uint8_t klen = (uint8_t)((eq != NULL) ? (size_t)(eq - text) : strlen(text));
+    int16_t k;
+    uint32_t bits = 0u;
+    s_job.u.write.lines++;
+    s_job.u.write.last_ms = hal_millis();
+    if (eq != NULL && klen == 3u && memcmp(text, "crc", 3u) == 0) {
+        write_crc(eq + 1);
         return;
     }
-    line_start(&l);
-    if (c == 'k') {
-        inc_accel_offset_accumulate_in_t ain;
-        inc_accel_offset_accumulate_out_t aout;
-        ain.x_cnt = s.accel_raw[0];
-        ain.y_cnt = s.accel_raw[1];
-        ain.z_cnt = s.accel_raw[2];
-        inc_accel_offset_accumulate_step(&s_job.u.imu.acc, &ain, &aout); /* (1.4) */
-        app_imu_gyro_accumulate(&s_job.u.imu.gyr, &s); /* (1.8) */
-        for (i = 0u; i < 3u; i++) {
-            csv_i(&l, s.accel_raw[i]);
-        }
-        for (i = 0u; i < 3u; i++) {
-            csv_i(&l, s.gyro_raw[i]);
-        }
-    } else if (c == 'l') {
-        inc_accel_offset_apply_out_t a;
-        inc_gyro_offset_apply_out_t g;
-        app_imu_accel_cal(&s_cal->accel, &s, &a); /* (1.5) */
-        app_imu_gyro_cal(&s_cal->gyro, &s, &g); /* (1.9) */
-        for (i = 0u; i < 3u; i++) {
-            csv_i(&l, s.accel_raw[i]);
-        }
-        csv_i(&l, a.ax_cal_cnt);
-        csv_i(&l, a.ay_cal_cnt);
-        csv_i(&l, a.az_cal_cnt);
-        for (i = 0u; i < 3u; i++) {
-            csv_i(&l, s.gyro_raw[i]);
-        }
-        csv_sfix(&l, g.gx_cal_cnt, 16u, 3u);
-        csv_sfix(&l, g.gy_cal_cnt, 16u, 3u);
-        csv_sfix(&l, g.gz_cal_cnt, 16u, 3u);
-    } else { /* 'm' */
-        inc_accel_offset_apply_out_t a;
-        app_imu_accel_cal(&s_cal->accel, &s, &a); /* (1.5) */
-        csv_i(&l, a.ax_cal_cnt);
-        csv_i(&l, a.ay_cal_cnt);
-        csv_i(&l, a.az_cal_cnt);
-        csv_deg16(&l, app_imu_tilt(&a)); /* (2.7) */
-    }
-    (void)app_out_line(&l);
-}
-
-static void imu_finish(char c)
-{
-    if (c == 'k') {
-        inc_accel_offset_finalize_in_t ain;
-        inc_accel_offset_finalize_out_t aout;
-        ain.sum_x_cnt = s_job.u.imu.acc.sum_x_cnt;
-        ain.sum_y_cnt = s_job.u.imu.acc.sum_y_cnt;
-        ain.sum_z_cnt = s_job.u.imu.acc.sum_z_cnt;
-        ain.n = s_job.u.imu.acc.n;
-        inc_accel_offset_finalize_step(&ain, &aout); /* (1.4), z less 1 g */
-        s_cal->accel.ax_offset_cnt = aout.ax_offset_cnt;
-        s_cal->accel.ay_offset_cnt = aout.ay_offset_cnt;
-        s_cal->accel.az_offset_cnt = aout.az_offset_cnt;
-        app_imu_gyro_offsets(&s_job.u.imu.gyr, &s_cal->gyro); /* (1.8) */
-        print_imu_offsets();
-        store_result(APP_CAL_FLAG_IMU);
-    } else if (c == 'l') {
-        print_imu_offsets();
-    }
-}
-
-/* n: complementary filter (4.8), gyro rectangle (2.9) and trapezoid (2.10) */
-static void azimuth_sample(void)
-{
-    drv_iim42652_sample_t s;
-    int32_t raw[3];
-    int16_t mc[3];
-    mag_params_t mp;
-    inc_gyro_offset_apply_out_t g;
-    int32_t gz_dps;
-    inc_mmc_azimuth_out_t azo;
-    inc_comp_filter_in_t cfi;
-    inc_comp_filter_out_t cfo;
-    inc_gyro_rect_in_t ri;
-    inc_gyro_rect_out_t ro;
-    inc_gyro_trap_in_t ti;
-    inc_gyro_trap_out_t to;
-    app_line_t l;
-
-    if (!imu_read(&s) || !mag_read(&k_mag_mmc, raw)) {
+    s_job.u.write.crc = app_crc16_update(s_job.u.write.crc, (const uint8_t *)text,
+                                         (uint16_t)strlen(text));
+    s_job.u.write.crc = app_crc16_update(s_job.u.write.crc, (const uint8_t *)"\n", 1u);
+    if (eq == NULL) {
+        write_refuse("expected key=value, got", text, 40u);
         return;
     }
-    app_imu_gyro_cal(&s_cal->gyro, &s, &g); /* (1.9) */
-    gz_dps = app_imu_gz_dps(&g);
-    k_mag_mmc.load(&mp);
-    k_mag_mmc.calibrate(&mp, raw, mc); /* (1.12) (1.22) */
-    azo.azimuth_deg = k_mag_mmc.azimuth(mc[0], mc[1]); /* (2.12) */
-    if (s_job.n == 0u) {
-        /* start every angle at the first magnetometer azimuth, as the model
-         * does (models/system.py initial_from): BAM16 -> BAM32 is << 16 */
-        const uint32_t start = (uint32_t)azo.azimuth_deg << 16u;
-        s_job.u.az.cf.azimuth_deg = start;
-        s_job.u.az.cf.mag_hold_deg = azo.azimuth_deg;
-        s_job.u.az.cf.gz_hold_dps = gz_dps;
-        s_job.u.az.rect.azimuth_deg = start;
-        s_job.u.az.trap.azimuth_deg = start;
-        s_job.u.az.trap.gz_hold_dps = gz_dps;
+    k = app_param_find(text, klen);
+    if (k < 0) {
+        write_refuse("unknown key (generated/manifest.json chains.params)", text, klen);
+        return;
     }
-    cfi.gz_dps = gz_dps;
-    cfi.mag_azimuth_deg = azo.azimuth_deg;
-    inc_comp_filter_step(&s_job.u.az.cf, &cfi, &cfo);
-    ri.gz_dps = gz_dps;
-    inc_gyro_rect_step(&s_job.u.az.rect, &ri, &ro);
-    ti.gz_dps = gz_dps;
-    inc_gyro_trap_step(&s_job.u.az.trap, &ti, &to);
-    line_start(&l);
-    csv_deg32(&l, cfo.azimuth_deg);
-    csv_deg16(&l, azo.azimuth_deg);
-    csv_deg32(&l, ro.azimuth_deg);
-    csv_deg32(&l, to.azimuth_deg);
-    (void)app_out_line(&l);
+    if (app_parse_int(eq + 1, (uint8_t)strlen(eq + 1), INC_PARAMS[k].ctype, &bits) != 0 ||
+        !app_param_in_range((uint8_t)k, bits)) {
+        write_refuse("value outside the format range of", text, klen);
+        return;
+    }
+    app_param_set_bits(&s_job.u.write.cal.params, (uint8_t)k, bits);
+    s_job.u.write.written[INC_PARAMS[k].group] = 1u;
 }
 
-/* --- o, p, s, r ------------------------------------------------------------ */
+static void write_finish(void)
+{
+    uint8_t g;
+    res_u32("lines", s_job.u.write.lines);
+    if (!s_job.u.write.crc_ok || s_job.u.write.refused != 0u) {
+        res_u32("refused", s_job.u.write.refused);
+        res_str("stored", "no: the calibration in use is unchanged");
+        return;
+    }
+    for (g = 0u; g < INC_PARAM_GROUP_COUNT; g++) {
+        if (s_job.u.write.written[g] != 0u) {
+            s_job.u.write.cal.origin[g] = (uint8_t)APP_CAL_ORIGIN_HOST;
+        }
+    }
+    *s_cal = s_job.u.write.cal;
+    store();
+}
+
+void app_cmd_line(const char *text)
+{
+    if (!app_cmd_takes_lines()) {
+        return;
+    }
+    if (s_job.info->kind == K_WRITE) {
+        write_line(text);
+    } else if (text[0] == s_job.info->letter && text[1] == '\0') {
+        s_job.stop = true; /* t ends the mode */
+    } else if (s_job.u.pil.pending) {
+        pil_refuse(0u, "a sample came before the reply to the last one");
+    } else {
+        size_t n = strlen(text);
+        if (n > APP_CMD_DATA_LINE_MAX) {
+            n = APP_CMD_DATA_LINE_MAX;
+        }
+        (void)memcpy(s_job.u.pil.line, text, n);
+        s_job.u.pil.line[n] = '\0';
+        s_job.u.pil.pending = true;
+    }
+}
+
+/* --- o, p, s, r, x, ? ---------------------------------------------------------- */
 
 static void dump_step(void)
 {
@@ -784,7 +617,12 @@ static void dump_step(void)
             app_line_str(&l, app_log_type_name(rec.type));
             app_line_char(&l, ',');
             app_line_u32(&l, rec.index);
-            csv_deg16(&l, rec.value_bam);
+            app_line_char(&l, ',');
+            if (s_exact) {
+                app_line_u32(&l, rec.value_bam);
+            } else {
+                app_line_bam16_deg(&l, rec.value_bam);
+            }
             app_line_char(&l, ',');
             app_line_u32(&l, rec.time_ms);
             (void)app_out_line(&l);
@@ -800,11 +638,31 @@ static void dump_step(void)
     }
 }
 
+static void help_step(void)
+{
+    while (s_job.u.help_index < APP_CMD_COUNT) {
+        const cmd_info_t *c = &k_cmds[s_job.u.help_index];
+        app_line_t l;
+        if (app_out_free() < (uint16_t)(APP_LINE_MAX + 2u)) {
+            return;
+        }
+        app_line_begin(&l);
+        app_line_char(&l, c->letter);
+        app_line_char(&l, ',');
+        app_line_str(&l, c->name);
+        app_line_char(&l, ',');
+        app_line_str(&l, c->help);
+        (void)app_out_line(&l);
+        s_job.u.help_index++;
+    }
+    s_job.stop = true;
+}
+
 static void print_calibration(void)
 {
-    static const mag_desc_t *const k_mags[] = {&k_mag_mmc, &k_mag_bm};
     const char *slot_name = "none";
-    size_t i;
+    app_line_t l;
+    uint8_t g;
     if (app_calstore_slot() == 0u) {
         slot_name = "A";
     } else if (app_calstore_slot() == 1u) {
@@ -815,18 +673,44 @@ static void print_calibration(void)
     res_u32("generation", app_calstore_generation());
     res_str("slot_a", app_cal_slot_state_name(app_calstore_slot_state(0u)));
     res_str("slot_b", app_cal_slot_state_name(app_calstore_slot_state(1u)));
-    res_u32("flags", s_cal->flags);
-    print_imu_offsets();
-    for (i = 0u; i < sizeof k_mags / sizeof k_mags[0]; i++) {
-        mag_params_t p;
-        k_mags[i]->load(&p);
-        mag_print_offsets(k_mags[i], k_mags[i]->key, &p);
-        mag_print_scales(k_mags[i]->key, &p);
+    app_line_begin(&l);
+    app_line_key(&l, "params_layout");
+    app_line_u32(&l, INC_PARAMS_LAYOUT);
+    (void)app_out_line(&l);
+    for (g = 0u; g < INC_PARAM_GROUP_COUNT; g++) {
+        print_origin(g);
+        if (INC_PARAM_GROUPS[g].fit[0] != '\0') {
+            group_key(&l, g, "fit");
+            app_line_str(&l, INC_PARAM_GROUPS[g].fit);
+            (void)app_out_line(&l);
+        }
+        group_key(&l, g, "in_use");
+        app_line_str(&l, (INC_PARAM_GROUPS[g].in_use != 0u) ? "yes" : "no");
+        (void)app_out_line(&l);
     }
 }
 
-/* One erase step (one EEPROM write cycle) per pass: app_log_erase_step
- * says why one step fits in a sample period. */
+/* `s` lists more than the ring holds: one group per pass while there is room. */
+static void calibration_step(void)
+{
+    if (s_job.u.help_index == 0u) {
+        if (app_out_free() < APP_CMD_RESULT_ROOM) {
+            return;
+        }
+        print_calibration();
+        s_job.u.help_index = 1u;
+        return;
+    }
+    while (s_job.u.help_index <= INC_PARAM_GROUP_COUNT) {
+        if (app_out_free() < APP_CMD_RESULT_ROOM / 2u) {
+            return;
+        }
+        print_group((uint8_t)(s_job.u.help_index - 1u));
+        s_job.u.help_index++;
+    }
+    s_job.stop = true;
+}
+
 static void erase_step(void)
 {
     const drv_status_t st = app_log_erase_step(s_job.u.erase.step);
@@ -880,32 +764,54 @@ void app_cmd_start(char c)
     s_job.failed = false;
     s_job.fail_part = "";
     s_job.fail_status = DRV_OK;
-    if (info->mag != NULL && (info->mag_op == MAG_HARD || info->mag_op == MAG_SOFT)) {
-        info->mag->minmax_init();
+    (void)memset(&s_job.u, 0, sizeof s_job.u);
+    if (info->chain != NULL) {
+        inc_chain_init(info->chain->id, &s_job.st);
     }
-    switch (c) {
-    case 'k':
-        inc_accel_offset_accumulate_init(&s_job.u.imu.acc);
-        inc_gyro_offset_accumulate_init(&s_job.u.imu.gyr);
-        break;
-    case 'n':
-        inc_comp_filter_init(&s_job.u.az.cf);
-        inc_gyro_rect_init(&s_job.u.az.rect);
-        inc_gyro_trap_init(&s_job.u.az.trap);
-        break;
-    case 'o':
-        s_job.u.dump.slot = 0u;
+    if (info->kind == K_DUMP) {
         s_job.u.dump.end = app_log_used();
-        s_job.u.dump.valid = 0u;
-        s_job.u.dump.torn = 0u;
-        s_job.u.dump.read_errors = 0u;
-        break;
-    case 'p':
-        s_job.u.erase.step = 0u;
+    } else if (info->kind == K_ERASE) {
         s_job.u.erase.status = DRV_OK;
-        break;
-    default:
-        break;
+    } else if (info->kind == K_WRITE) {
+        s_job.u.write.cal = *s_cal;
+        s_job.u.write.crc = APP_CRC16_INIT;
+        s_job.u.write.last_ms = hal_millis();
+    } else {
+        /* nothing more to set up */
+    }
+}
+
+static void begin_suffix(app_line_t *l, const cmd_info_t *info)
+{
+    if (info->kind == K_BATCH) {
+        app_line_str(l, " samples=");
+        app_line_u32(l, APP_CMD_BATCH_SAMPLES);
+    } else if (info->kind == K_STREAM) {
+        app_line_str(l, " stream stop=");
+        app_line_char(l, info->letter);
+    } else if (info->kind == K_DUMP) {
+        app_line_str(l, " slots_used=");
+        app_line_u32(l, s_job.u.dump.end);
+    } else if (info->kind == K_ERASE) {
+        app_line_str(l, " pages=");
+        app_line_u32(l, DRV_CAT24M01_PAGES);
+    } else if (info->kind == K_PIL) {
+        app_line_str(l, " chain=");
+        app_line_str(l, info->chain->name);
+        app_line_str(l, " inputs=");
+        app_line_u32(l, INC_RAW_COUNT);
+        app_line_str(l, " outputs=");
+        app_line_u32(l, info->chain->n_outputs);
+        app_line_str(l, " stop=");
+        app_line_char(l, info->letter);
+    } else if (info->kind == K_WRITE) {
+        app_line_str(l, " params_layout=");
+        app_line_u32(l, INC_PARAMS_LAYOUT);
+    } else {
+        /* no count */
+    }
+    if (s_exact && info->chain != NULL) {
+        app_line_str(l, " exact=1");
     }
 }
 
@@ -921,24 +827,14 @@ static void do_begin(void)
     app_line_char(&l, info->letter);
     app_line_char(&l, ' ');
     app_line_str(&l, info->name);
-    if (info->kind == K_BATCH) {
-        app_line_str(&l, " samples=");
-        app_line_u32(&l, APP_CMD_BATCH_SAMPLES);
-    } else if (info->kind == K_STREAM) {
-        app_line_str(&l, " stream stop=");
-        app_line_char(&l, info->letter);
-    } else if (info->kind == K_DUMP) {
-        app_line_str(&l, " slots_used=");
-        app_line_u32(&l, s_job.u.dump.end);
-    } else if (info->kind == K_ERASE) {
-        app_line_str(&l, " pages=");
-        app_line_u32(&l, DRV_CAT24M01_PAGES);
-    } else {
-        /* no count */
-    }
+    begin_suffix(&l, info);
     (void)app_out_line(&l);
-    if (info->header != NULL) {
-        (void)app_out_str(info->header);
+    if (info->chain != NULL && info->kind != K_PIL) {
+        chain_header(info->chain);
+    } else if (info->kind == K_DUMP) {
+        (void)app_out_str("slot,seq,type,index,value_deg,time_ms");
+    } else {
+        /* no CSV */
     }
     s_job.dropped0 = app_out_dropped_total();
     if (info->kind == K_BATCH || info->kind == K_ERASE) {
@@ -947,56 +843,56 @@ static void do_begin(void)
     s_job.phase = (info->kind == K_INSTANT) ? PH_FINISH : PH_RUN;
 }
 
-static void do_sample(const cmd_info_t *info)
+static void sample_run(bool sample_due)
 {
-    const char c = info->letter;
-    if (info->mag != NULL) {
-        mag_sample(info->mag, (mag_op_t)info->mag_op);
-    } else if (c == 'n') {
-        azimuth_sample();
-    } else {
-        imu_sample(c);
+    const cmd_info_t *info = s_job.info;
+    const bool batch = info->kind == K_BATCH;
+    if (!batch && s_job.stop) {
+        s_job.phase = PH_FINISH;
+        return;
     }
-    if (!s_job.failed) {
-        s_job.n++;
+    if (sample_due && !s_job.failed && (!batch || s_job.n < APP_CMD_BATCH_SAMPLES)) {
+        chain_sample(info->chain);
+        if (!s_job.failed) {
+            s_job.n++;
+        }
+    }
+    if (s_job.failed || (batch && s_job.n >= APP_CMD_BATCH_SAMPLES)) {
+        if (batch) {
+            hal_led_set(HAL_LED_RED, false); /* after the last sample */
+        }
+        s_job.phase = PH_FINISH;
     }
 }
 
 static void do_run(bool sample_due)
 {
-    const cmd_info_t *info = s_job.info;
-    switch (info->kind) {
+    switch (s_job.info->kind) {
     case K_BATCH:
-        if (sample_due && !s_job.failed && s_job.n < APP_CMD_BATCH_SAMPLES) {
-            do_sample(info);
-        }
-        if (s_job.failed || s_job.n >= APP_CMD_BATCH_SAMPLES) {
-            hal_led_set(HAL_LED_RED, false); /* after the last sample */
-            s_job.phase = PH_FINISH;
-        }
-        break;
     case K_STREAM:
-        if (s_job.stop) {
-            s_job.phase = PH_FINISH;
-            break;
-        }
-        if (sample_due && !s_job.failed) {
-            do_sample(info);
-        }
-        if (s_job.failed) {
-            s_job.phase = PH_FINISH;
-        }
+        sample_run(sample_due);
         break;
     case K_DUMP:
         dump_step();
-        if (s_job.stop) {
-            s_job.phase = PH_FINISH;
-        }
         break;
     case K_ERASE:
         erase_step();
         if (s_job.stop) {
             hal_led_set(HAL_LED_RED, false); /* after the last step */
+        }
+        break;
+    case K_HELP:
+        help_step();
+        break;
+    case K_LIST:
+        calibration_step();
+        break;
+    case K_PIL:
+        pil_run();
+        break;
+    case K_WRITE:
+        if ((uint32_t)(hal_millis() - s_job.u.write.last_ms) >= APP_CMD_WRITE_TIMEOUT_MS) {
+            write_refuse("no line for 10 s: the write is abandoned", "", 0u);
             s_job.phase = PH_FINISH;
         }
         break;
@@ -1005,16 +901,15 @@ static void do_run(bool sample_due)
         s_job.phase = PH_FINISH;
         break;
     }
+    if (s_job.stop && s_job.info->kind != K_BATCH && s_job.info->kind != K_STREAM) {
+        s_job.phase = PH_FINISH;
+    }
 }
 
-static void do_finish(void)
+static void finish_command(char c)
 {
-    const char c = s_job.info->letter;
-    app_line_t l;
-    if (app_out_free() < APP_CMD_RESULT_ROOM) {
-        return;
-    }
     if (s_job.failed) {
+        app_line_t l;
         app_line_begin(&l);
         app_line_str(&l, "ERR ");
         app_line_str(&l, s_job.fail_part);
@@ -1023,10 +918,8 @@ static void do_finish(void)
         app_line_str(&l, " at sample ");
         app_line_u32(&l, s_job.n);
         (void)app_out_line(&l);
-    } else if (s_job.info->mag != NULL && s_job.info->mag_op != MAG_COMPASS) {
-        mag_finish(s_job.info->mag, (mag_op_t)s_job.info->mag_op);
-    } else if (c == 'k' || c == 'l') {
-        imu_finish(c);
+    } else if (s_job.info->kind == K_BATCH) {
+        chain_finish(s_job.info->chain);
     } else if (c == 'o') {
         res_u32("records", s_job.u.dump.valid);
         res_u32("torn_skipped", s_job.u.dump.torn);
@@ -1038,17 +931,34 @@ static void do_finish(void)
         res_str("log_status", app_log_status_name(app_log_status()));
     } else if (c == 'p') {
         erase_finish();
-    } else if (c == 's') {
-        print_calibration();
     } else if (c == 'r') {
         const drv_status_t st = app_calstore_reset();
         app_cal_defaults(s_cal);
         s_source = APP_CAL_SRC_NONE;
         res_str("reset", (st == DRV_OK) ? "ok" : drv_status_name(st));
         res_str("calibration_source", app_cal_source_name(s_source));
+    } else if (c == 'x') {
+        s_exact = !s_exact;
+        res_str("exact", s_exact ? "on" : "off");
+    } else if (c == 't') {
+        res_u32("samples", s_job.n);
+        res_u32("refused", s_job.u.pil.refused);
+        res_u32("worst_us", s_job.u.pil.worst_us);
+    } else if (c == 'w') {
+        write_finish();
     } else {
-        /* e, j, m, n: their lines are out already */
+        /* e, j, m, n, s, ?: their lines are out already */
     }
+}
+
+static void do_finish(void)
+{
+    const char c = s_job.info->letter;
+    app_line_t l;
+    if (app_out_free() < APP_CMD_RESULT_ROOM) {
+        return;
+    }
+    finish_command(c);
     if (s_job.info->kind == K_STREAM) {
         res_u32("samples", s_job.n);
     }

@@ -6,9 +6,12 @@
  * offsets replace the stored gyro offsets for this run (RAM only). Then
  * the compass runs (green LED solid) and the button cycles
  * compass (green) -> gyro azimuth (red) -> tilt (blue) -> compass.
- *   compass:      complementary filter of gyro z and the MMC azimuth (4.8)
- *   gyro azimuth: rectangle integration of gyro z, starting at 0 deg on entry
- *   tilt:         z axis from the vertical (2.7)
+ *   compass:      generated chain `compass` (the complementary filter (4.8))
+ *   gyro azimuth: chain `gyro_azimuth` (rectangle integration (2.9); it has no
+ *                 magnetometer, so by the start rule it starts at 0 deg)
+ *   tilt:         chain `tilt_mode` (z axis from the vertical (2.7))
+ * Each chain's output `value` (a 16-bit binary angle) is what is logged; the
+ * rest calibration is chain `gyro_offsets` (models/chains.py).
  * Every APP_LOG_DECIMATION-th sample value is appended to the EEPROM log
  * (app_log.h); the record's index is the sample number within the run of
  * that mode. Rationale: an EEPROM page write takes up to ~5 ms of the 10 ms
@@ -44,8 +47,8 @@ app_mode_t app_measure_mode(void);
 /* The last value computed (binary angle) and the last log status. */
 uint16_t app_measure_last_value(void);
 app_log_status_t app_measure_log_status(void);
-/* The gyro offsets found at rest (valid once the phase is RUN). */
-const inc_gyro_offset_apply_params_t *app_measure_gyro_offsets(void);
+/* The calibration in use, with the gyro offsets found at rest (once RUN). */
+const app_cal_t *app_measure_cal(void);
 /* Sensor read failures counted while running (the sample is skipped). */
 uint16_t app_measure_read_errors(void);
 

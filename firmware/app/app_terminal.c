@@ -11,6 +11,7 @@
 void app_term_parser_init(app_term_parser_t *p)
 {
     p->len = 0u;
+    p->max = APP_TERM_LINE_MAX;
     p->text[0] = '\0';
     p->too_long = false;
     p->nonprintable = false;
@@ -25,7 +26,7 @@ bool app_term_parser_at_line_start(const app_term_parser_t *p)
 
 bool app_term_is_command(char c)
 {
-    return (c >= 'a' && c <= 'p') || c == 's' || c == 'r';
+    return app_cmd_exists(c);
 }
 
 static bool is_space(uint8_t b)
@@ -82,7 +83,7 @@ app_term_event_t app_term_parser_feed(app_term_parser_t *p, uint8_t byte, char *
     if (p->len == 0u && is_space(byte)) {
         return APP_TERM_NONE; /* leading blanks */
     }
-    if (p->len >= APP_TERM_LINE_MAX) {
+    if (p->len >= p->max || p->len >= APP_TERM_DATA_LINE_MAX) {
         p->too_long = true;
         p->len = 0u;
         p->text[0] = '\0';
@@ -154,7 +155,18 @@ void app_terminal_byte(uint8_t byte)
         app_cmd_stop();
         return;
     }
+    s_parser.max = app_cmd_takes_lines() ? APP_TERM_DATA_LINE_MAX : APP_TERM_LINE_MAX;
     ev = app_term_parser_feed(&s_parser, byte, &letter);
+    if (app_cmd_takes_lines() && (ev == APP_TERM_COMMAND || ev == APP_TERM_UNKNOWN ||
+                                  ev == APP_TERM_MALFORMED)) {
+        char one[2];
+        one[0] = letter;
+        one[1] = '\0';
+        app_cmd_line((ev == APP_TERM_MALFORMED) ? s_parser.text : one);
+        s_parser.len = 0u;
+        s_parser.text[0] = '\0';
+        return;
+    }
     switch (ev) {
     case APP_TERM_COMMAND:
         on_command(letter);
@@ -181,7 +193,7 @@ void app_terminal_byte(uint8_t byte)
     case APP_TERM_TOO_LONG:
         app_line_begin(&line);
         app_line_str(&line, "ERR line too long (max ");
-        app_line_u32(&line, APP_TERM_LINE_MAX);
+        app_line_u32(&line, s_parser.max);
         app_line_str(&line, " bytes)");
         (void)app_out_line(&line);
         break;
@@ -203,7 +215,8 @@ void app_terminal_poll(void)
     }
     if (n > 0u) {
         s_last_byte_ms = now;
-    } else if ((uint32_t)(now - s_last_byte_ms) >= APP_TERM_CHAR_IDLE_MS &&
+    } else if (!app_cmd_takes_lines() &&
+               (uint32_t)(now - s_last_byte_ms) >= APP_TERM_CHAR_IDLE_MS &&
                app_term_parser_flush_single(&s_parser, &letter) == APP_TERM_COMMAND) {
         on_command(letter); /* one key press, no line end */
     } else {

@@ -5,10 +5,9 @@
  *   - A command is one letter on a line of its own; a line ends at CR or LF
  *     (CRLF, LFCR and empty lines are ignored). Spaces and tabs around the
  *     letter are ignored.
- *   - Commands: a..p as SYSTEM.md 3.2, plus
- *       s  print the stored calibration (and where the values in use come from)
- *       r  reset the stored calibration (both EEPROM slots invalidated) and use
- *          the generated defaults
+ *   - Commands: a..p as SYSTEM.md 3.2, plus s, r, w, t, x and ? (app_cmd.h).
+ *   - While `t` or `w` runs, every line (up to APP_TERM_DATA_LINE_MAX bytes)
+ *     goes to that command as data (app_cmd_line), not as a command.
  *   - Character input: a single command letter with nothing after it for
  *     APP_TERM_CHAR_IDLE_MS runs as if its line had ended (a terminal
  *     program sends each key press at once); the CR/LF that may follow
@@ -30,7 +29,8 @@
 #include <stdbool.h>
 #include <stdint.h>
 
-#define APP_TERM_LINE_MAX 32u
+#define APP_TERM_LINE_MAX 32u /* a command line */
+#define APP_TERM_DATA_LINE_MAX 96u /* a line of `t` or `w` (APP_CMD_DATA_LINE_MAX) */
 #define APP_TERM_CHAR_IDLE_MS 250u
 
 typedef enum {
@@ -43,8 +43,9 @@ typedef enum {
 } app_term_event_t;
 
 typedef struct {
-    char text[APP_TERM_LINE_MAX + 1u]; /* the trimmed line, NUL-terminated */
+    char text[APP_TERM_DATA_LINE_MAX + 1u]; /* the trimmed line, NUL-terminated */
     uint8_t len;
+    uint8_t max; /* the longest line taken now: APP_TERM_LINE_MAX, or the data limit */
     bool too_long;
     bool nonprintable;
     uint8_t bad_byte;
@@ -60,7 +61,7 @@ app_term_event_t app_term_parser_feed(app_term_parser_t *p, uint8_t byte, char *
 /* A single pending command letter counts as a complete line: returns
  * APP_TERM_COMMAND (and *letter) or APP_TERM_NONE. */
 app_term_event_t app_term_parser_flush_single(app_term_parser_t *p, char *letter);
-/* A command letter of this firmware (a..p, s, r)? */
+/* A command letter of this firmware (app_cmd.h)? */
 bool app_term_is_command(char c);
 
 /* The terminal itself: parser + dispatch to app_cmd + error lines. */

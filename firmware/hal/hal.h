@@ -55,6 +55,10 @@ uint16_t hal_adc_battery(void);
 
 /* --- Time ------------------------------------------------------------------ */
 uint32_t hal_millis(void);       /* milliseconds since hal_init, wraps */
+/* Microseconds since hal_init, wraps: the timer the processor-in-the-loop mode
+ * times the generated chain with (PIC24: Timer1's count within the ms tick; the
+ * host build: the host's monotonic clock). */
+uint32_t hal_micros(void);
 void hal_delay_us(uint16_t us);  /* busy wait, for datasheet waits only */
 /* Sample-rate timer: starts a periodic tick of period_us microseconds;
  * hal_sample_due() returns true once per elapsed period (and consumes it). */

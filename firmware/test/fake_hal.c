@@ -97,6 +97,10 @@ uint32_t hal_millis(void)
 {
     return fake_hal.millis;
 }
+uint32_t hal_micros(void)
+{
+    return fake_hal.micros;
+}
 void hal_delay_us(uint16_t us)
 {
     (void)us;

@@ -20,6 +20,7 @@
 
 typedef struct {
     uint32_t millis;
+    uint32_t micros; /* hal_micros */
     bool button_down;
     bool usb_attached;
     bool charging;

@@ -71,6 +71,10 @@ uint32_t hal_millis(void)
 {
     return sink_u32;
 }
+uint32_t hal_micros(void)
+{
+    return sink_u32;
+}
 void hal_delay_us(uint16_t us)
 {
     sink_u16 = us;

@@ -3,7 +3,9 @@
  * time is simulated, pins and the battery are set from the host side
  * (hal_host.h).
  */
+#define _POSIX_C_SOURCE 200809L /* clock_gettime for hal_micros */
 #include <string.h>
+#include <time.h>
 
 #include "hal.h"
 #include "hal_host.h"
@@ -420,6 +422,16 @@ uint16_t hal_adc_battery(void)
 uint32_t hal_millis(void)
 {
     return (uint32_t)((s_now_ns / 1000000ULL) & 0xFFFFFFFFULL);
+}
+
+uint32_t hal_micros(void)
+{
+    /* the host's own clock: what the chain costs on this machine (the simulated
+     * time of the parts does not advance while the CPU computes) */
+    struct timespec ts;
+    (void)clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (uint32_t)((((uint64_t)ts.tv_sec * 1000000ULL) + ((uint64_t)ts.tv_nsec / 1000ULL)) &
+                      0xFFFFFFFFULL);
 }
 
 void hal_delay_us(uint16_t us)

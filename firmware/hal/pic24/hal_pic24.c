@@ -281,6 +281,24 @@ uint32_t hal_millis(void)
     return ms;
 }
 
+uint32_t hal_micros(void)
+{
+    uint32_t ms;
+    uint16_t t;
+
+    IEC0bits.T1IE = 0u;
+    ms = s_millis;
+    t = TMR1;
+    if (IFS0bits.T1IF != 0u) {
+        /* the tick fell due while its interrupt was held off: count it here */
+        ms = ms + 1u;
+        t = TMR1;
+    }
+    IEC0bits.T1IE = 1u;
+    /* TMR1 counts 0..PR1 over one tick of HAL_PIC24_TICK_US */
+    return ms * HAL_PIC24_TICK_US + ((uint32_t)t * HAL_PIC24_TICK_US) / ((uint32_t)PR1 + 1u);
+}
+
 void hal_delay_us(uint16_t us)
 {
     if (us != 0u) {
