@@ -3,6 +3,7 @@
 #include <string.h>
 
 #include "app_calstore.h"
+#include "app_params.h"
 #include "app_crc16.h"
 #include "fake_drivers.h"
 #include "fake_hal.h"
@@ -17,51 +18,50 @@ void setUp(void)
 
 void tearDown(void) {}
 
-static app_cal_t sample_cal(int16_t k)
+/* Every parameter set to a value of its declared range that depends on k and
+ * on its index (the first at its lowest value, the last at its highest). */
+static app_cal_t sample_cal(uint16_t k)
 {
     app_cal_t c;
+    uint8_t i;
     app_cal_defaults(&c);
-    c.accel.ax_offset_cnt = (int16_t)(40 + k);
-    c.accel.ay_offset_cnt = -80;
-    c.accel.az_offset_cnt = (int16_t)(-16000 + k);
-    c.gyro.gx_offset_cnt = (int32_t)5 << 18;
-    c.gyro.gy_offset_cnt = -((int32_t)3 << 17);
-    c.gyro.gz_offset_cnt = INT32_MIN + 1;
-    c.mmc.offset_x_cnt = 0x80008000UL;
-    c.mmc.offset_y_cnt = 0x7FFF0000UL;
-    c.mmc.offset_z_cnt = 0xFFFFFFFFUL;
-    c.mmc.scale_x = 9000u;
-    c.mmc.scale_y = 7500u;
-    c.bm.offset_x_cnt = -1800;
-    c.bm.offset_y_cnt = 1799;
-    c.bm.offset_z_cnt = INT16_MIN;
-    c.bm.scale_x = 8100u;
-    c.bm.scale_y = 8300u;
-    c.flags = (uint8_t)(APP_CAL_FLAG_MMC_HARD | APP_CAL_FLAG_IMU);
+    for (i = 0u; i < INC_PARAM_COUNT; i++) {
+        const inc_param_t *d = &INC_PARAMS[i];
+        const uint32_t span = d->hi - d->lo; /* modulo 2^32: also for signed types */
+        const uint32_t step = (uint32_t)i * UINT32_C(40503) + (uint32_t)k * UINT32_C(977);
+        uint32_t v = (uint32_t)(d->lo + step);
+        if (span != UINT32_C(0xFFFFFFFF)) {
+            v = (uint32_t)(d->lo + step % (uint32_t)(span + 1u));
+        }
+        if (i == 0u) {
+            v = d->lo;
+        } else if (i + 1u == INC_PARAM_COUNT) {
+            v = d->hi;
+        }
+        app_param_set_bits(&c.params, i, v);
+        TEST_ASSERT_TRUE(app_param_in_range(i, app_param_bits(&c.params, i)));
+    }
+    for (i = 0u; i < INC_PARAM_GROUP_COUNT; i++) {
+        c.origin[i] = (uint8_t)((i % 3u == 0u) ? 'k' : ((i % 3u == 1u) ? 'w' : 0u));
+    }
     return c;
 }
 
 static void assert_cal_equal(const app_cal_t *a, const app_cal_t *b)
 {
-    TEST_ASSERT_EQUAL_INT16(a->accel.ax_offset_cnt, b->accel.ax_offset_cnt);
-    TEST_ASSERT_EQUAL_INT16(a->accel.ay_offset_cnt, b->accel.ay_offset_cnt);
-    TEST_ASSERT_EQUAL_INT16(a->accel.az_offset_cnt, b->accel.az_offset_cnt);
-    TEST_ASSERT_EQUAL_INT32(a->gyro.gx_offset_cnt, b->gyro.gx_offset_cnt);
-    TEST_ASSERT_EQUAL_INT32(a->gyro.gy_offset_cnt, b->gyro.gy_offset_cnt);
-    TEST_ASSERT_EQUAL_INT32(a->gyro.gz_offset_cnt, b->gyro.gz_offset_cnt);
-    TEST_ASSERT_EQUAL_UINT32(a->mmc.offset_x_cnt, b->mmc.offset_x_cnt);
-    TEST_ASSERT_EQUAL_UINT32(a->mmc.offset_y_cnt, b->mmc.offset_y_cnt);
-    TEST_ASSERT_EQUAL_UINT32(a->mmc.offset_z_cnt, b->mmc.offset_z_cnt);
-    TEST_ASSERT_EQUAL_UINT16(a->mmc.scale_x, b->mmc.scale_x);
-    TEST_ASSERT_EQUAL_UINT16(a->mmc.scale_y, b->mmc.scale_y);
-    TEST_ASSERT_EQUAL_UINT16(a->mmc.scale_z, b->mmc.scale_z);
-    TEST_ASSERT_EQUAL_INT16(a->bm.offset_x_cnt, b->bm.offset_x_cnt);
-    TEST_ASSERT_EQUAL_INT16(a->bm.offset_y_cnt, b->bm.offset_y_cnt);
-    TEST_ASSERT_EQUAL_INT16(a->bm.offset_z_cnt, b->bm.offset_z_cnt);
-    TEST_ASSERT_EQUAL_UINT16(a->bm.scale_x, b->bm.scale_x);
-    TEST_ASSERT_EQUAL_UINT16(a->bm.scale_y, b->bm.scale_y);
-    TEST_ASSERT_EQUAL_UINT16(a->bm.scale_z, b->bm.scale_z);
-    TEST_ASSERT_EQUAL_HEX8(a->flags, b->flags);
+    uint8_t i;
+    for (i = 0u; i < INC_PARAM_COUNT; i++) {
+        TEST_ASSERT_EQUAL_HEX32_MESSAGE(app_param_bits(&a->params, i),
+                                        app_param_bits(&b->params, i), INC_PARAMS[i].key);
+    }
+    TEST_ASSERT_EQUAL_MEMORY(a->origin, b->origin, INC_PARAM_GROUP_COUNT);
+}
+
+static void assert_defaults(const app_cal_t *c)
+{
+    app_cal_t d;
+    app_cal_defaults(&d);
+    assert_cal_equal(&d, c);
 }
 
 static void test_the_block_layout_matches_its_documentation(void)
@@ -69,32 +69,31 @@ static void test_the_block_layout_matches_its_documentation(void)
     const app_cal_t c = sample_cal(0);
     uint8_t b[APP_CAL_BLOCK_BYTES];
     uint16_t crc;
+    uint16_t pos = APP_CAL_HEADER_BYTES + INC_PARAM_GROUP_COUNT;
+    uint8_t i;
+    TEST_ASSERT_TRUE(APP_CAL_BLOCK_BYTES <= 256u); /* one EEPROM page */
     app_cal_encode(&c, 0x0102u, b);
     TEST_ASSERT_EQUAL_MEMORY("INCC", b, 4u);
     TEST_ASSERT_EQUAL_UINT8(APP_CAL_VERSION, b[4]);
-    TEST_ASSERT_EQUAL_UINT8(48u, b[5]);
     TEST_ASSERT_EQUAL_HEX8(0x02u, b[6]); /* generation, little-endian */
     TEST_ASSERT_EQUAL_HEX8(0x01u, b[7]);
-    TEST_ASSERT_EQUAL_HEX8(c.flags, b[8]);
-    TEST_ASSERT_EQUAL_HEX8(40u, b[10]); /* accel x offset 40 = 0x0028 */
-    TEST_ASSERT_EQUAL_HEX8(0x00u, b[11]);
-    TEST_ASSERT_EQUAL_HEX8(0xB0u, b[12]); /* -80 = 0xFFB0 */
-    TEST_ASSERT_EQUAL_HEX8(0xFFu, b[13]);
-    TEST_ASSERT_EQUAL_HEX8(0x00u, b[16]); /* gyro x 5 << 18 = 0x00140000 */
-    TEST_ASSERT_EQUAL_HEX8(0x00u, b[17]);
-    TEST_ASSERT_EQUAL_HEX8(0x14u, b[18]);
-    TEST_ASSERT_EQUAL_HEX8(0x00u, b[19]);
-    TEST_ASSERT_EQUAL_HEX8(0x00u, b[28]); /* mmc x 0x80008000 */
-    TEST_ASSERT_EQUAL_HEX8(0x80u, b[29]);
-    TEST_ASSERT_EQUAL_HEX8(0x00u, b[30]);
-    TEST_ASSERT_EQUAL_HEX8(0x80u, b[31]);
-    TEST_ASSERT_EQUAL_HEX8(0x28u, b[40]); /* mmc scale x 9000 = 0x2328 */
-    TEST_ASSERT_EQUAL_HEX8(0x23u, b[41]);
-    TEST_ASSERT_EQUAL_HEX8(0x00u, b[50]); /* bm offset z INT16_MIN = 0x8000 */
-    TEST_ASSERT_EQUAL_HEX8(0x80u, b[51]);
-    crc = app_crc16(b, 58u);
-    TEST_ASSERT_EQUAL_HEX8((uint8_t)(crc & 0xFFu), b[58]);
-    TEST_ASSERT_EQUAL_HEX8((uint8_t)(crc >> 8u), b[59]);
+    TEST_ASSERT_EQUAL_HEX8((uint8_t)(INC_PARAMS_LAYOUT & 0xFFu), b[8]);
+    TEST_ASSERT_EQUAL_HEX8((uint8_t)(INC_PARAMS_LAYOUT >> 8u), b[9]);
+    TEST_ASSERT_EQUAL_UINT8((uint8_t)(APP_CAL_PAYLOAD_BYTES & 0xFFu), b[10]);
+    TEST_ASSERT_EQUAL_MEMORY(c.origin, &b[APP_CAL_HEADER_BYTES], INC_PARAM_GROUP_COUNT);
+    /* every parameter little-endian in the order of the generated table */
+    for (i = 0u; i < INC_PARAM_COUNT; i++) {
+        const uint32_t v = app_param_bits(&c.params, i);
+        uint8_t k;
+        for (k = 0u; k < app_ctype_bytes(INC_PARAMS[i].ctype); k++) {
+            TEST_ASSERT_EQUAL_HEX8_MESSAGE((uint8_t)(v >> (8u * k)), b[pos], INC_PARAMS[i].key);
+            pos++;
+        }
+    }
+    TEST_ASSERT_EQUAL_UINT16(APP_CAL_BLOCK_BYTES - 2u, pos);
+    crc = app_crc16(b, (uint16_t)(APP_CAL_BLOCK_BYTES - 2u));
+    TEST_ASSERT_EQUAL_HEX8((uint8_t)(crc & 0xFFu), b[APP_CAL_BLOCK_BYTES - 2u]);
+    TEST_ASSERT_EQUAL_HEX8((uint8_t)(crc >> 8u), b[APP_CAL_BLOCK_BYTES - 1u]);
 }
 
 static void test_encode_decode_round_trip_keeps_every_field(void)
@@ -113,10 +112,10 @@ static void test_nothing_stored_gives_the_generated_defaults(void)
 {
     app_cal_t c = sample_cal(0);
     TEST_ASSERT_EQUAL(APP_CAL_SRC_NONE, app_calstore_load(&c));
-    TEST_ASSERT_EQUAL_UINT32(INC_MMC_CALIBRATE_DEFAULT_PARAMS.offset_x_cnt, c.mmc.offset_x_cnt);
-    TEST_ASSERT_EQUAL_UINT16(INC_BM_CALIBRATE_DEFAULT_PARAMS.scale_y, c.bm.scale_y);
-    TEST_ASSERT_EQUAL_INT16(0, c.accel.az_offset_cnt);
-    TEST_ASSERT_EQUAL_HEX8(0u, c.flags);
+    assert_defaults(&c);
+    /* the defaults are the generated ones */
+    TEST_ASSERT_EQUAL_UINT32(INC_MMC_CALIBRATE_DEFAULT_PARAMS.offset_x_cnt,
+                             c.params.mmc_calibrate.offset_x_cnt);
     TEST_ASSERT_EQUAL_UINT8(0xFFu, app_calstore_slot());
 }
 
@@ -170,11 +169,10 @@ static void test_a_corrupt_block_fails_its_crc_and_gives_defaults(void)
     app_cal_t back;
     (void)app_calstore_load(&back);
     TEST_ASSERT_EQUAL(DRV_OK, app_calstore_save(&c));
-    fake_drv.eeprom[APP_CAL_SLOT_A_ADDR + 20u] ^= 0x04u; /* one bit in the gyro offsets */
+    fake_drv.eeprom[APP_CAL_SLOT_A_ADDR + 40u] ^= 0x04u; /* one bit of a parameter */
     TEST_ASSERT_EQUAL(APP_CAL_SRC_CORRUPT, app_calstore_load(&back));
     TEST_ASSERT_EQUAL(APP_CAL_SLOT_BAD_CRC, app_calstore_slot_state(0u));
-    TEST_ASSERT_EQUAL_INT32(0, back.gyro.gx_offset_cnt);
-    TEST_ASSERT_EQUAL_UINT32(INC_MMC_CALIBRATE_DEFAULT_PARAMS.offset_x_cnt, back.mmc.offset_x_cnt);
+    assert_defaults(&back);
 }
 
 static void test_another_layout_version_is_not_loaded(void)
@@ -185,12 +183,31 @@ static void test_another_layout_version_is_not_loaded(void)
     app_cal_t back;
     app_cal_encode(&c, 1u, b);
     b[4] = (uint8_t)(APP_CAL_VERSION + 1u);
-    crc = app_crc16(b, 58u); /* a consistent block of a future layout */
-    b[58] = (uint8_t)(crc & 0xFFu);
-    b[59] = (uint8_t)(crc >> 8u);
+    crc = app_crc16(b, (uint16_t)(APP_CAL_BLOCK_BYTES - 2u)); /* consistent, of a future version */
+    b[APP_CAL_BLOCK_BYTES - 2u] = (uint8_t)(crc & 0xFFu);
+    b[APP_CAL_BLOCK_BYTES - 1u] = (uint8_t)(crc >> 8u);
     memcpy(&fake_drv.eeprom[APP_CAL_SLOT_B_ADDR], b, sizeof b);
     TEST_ASSERT_EQUAL(APP_CAL_SRC_CORRUPT, app_calstore_load(&back));
     TEST_ASSERT_EQUAL(APP_CAL_SLOT_BAD_VERSION, app_calstore_slot_state(1u));
+}
+
+static void test_a_block_of_another_design_is_refused_by_name(void)
+{
+    const app_cal_t c = sample_cal(1);
+    uint8_t b[APP_CAL_BLOCK_BYTES];
+    uint16_t crc;
+    app_cal_t back;
+    app_cal_encode(&c, 1u, b);
+    b[8] = (uint8_t)(b[8] ^ 0x01u); /* another parameter layout, consistent CRC */
+    crc = app_crc16(b, (uint16_t)(APP_CAL_BLOCK_BYTES - 2u));
+    b[APP_CAL_BLOCK_BYTES - 2u] = (uint8_t)(crc & 0xFFu);
+    b[APP_CAL_BLOCK_BYTES - 1u] = (uint8_t)(crc >> 8u);
+    memcpy(&fake_drv.eeprom[APP_CAL_SLOT_A_ADDR], b, sizeof b);
+    TEST_ASSERT_EQUAL(APP_CAL_SRC_OTHER_LAYOUT, app_calstore_load(&back));
+    TEST_ASSERT_EQUAL(APP_CAL_SLOT_BAD_LAYOUT, app_calstore_slot_state(0u));
+    TEST_ASSERT_EQUAL_STRING("defaults_stored_block_of_another_design",
+                             app_cal_source_name(APP_CAL_SRC_OTHER_LAYOUT));
+    assert_defaults(&back);
 }
 
 static void test_reset_invalidates_both_slots(void)
@@ -202,7 +219,7 @@ static void test_reset_invalidates_both_slots(void)
     TEST_ASSERT_EQUAL(DRV_OK, app_calstore_save(&c));
     TEST_ASSERT_EQUAL(DRV_OK, app_calstore_reset());
     TEST_ASSERT_EQUAL(APP_CAL_SRC_NONE, app_calstore_load(&back));
-    TEST_ASSERT_EQUAL_HEX8(0u, back.flags);
+    assert_defaults(&back);
 }
 
 static void test_an_eeprom_that_does_not_answer_gives_defaults(void)
@@ -210,7 +227,7 @@ static void test_an_eeprom_that_does_not_answer_gives_defaults(void)
     app_cal_t back;
     fake_drv.eeprom_fail_reads = true;
     TEST_ASSERT_EQUAL(APP_CAL_SRC_READ_ERROR, app_calstore_load(&back));
-    TEST_ASSERT_EQUAL_UINT16(INC_MMC_CALIBRATE_DEFAULT_PARAMS.scale_x, back.mmc.scale_x);
+    assert_defaults(&back);
 }
 
 int main(void)
@@ -224,6 +241,7 @@ int main(void)
     RUN_TEST(test_a_power_loss_while_saving_keeps_the_previous_calibration);
     RUN_TEST(test_a_corrupt_block_fails_its_crc_and_gives_defaults);
     RUN_TEST(test_another_layout_version_is_not_loaded);
+    RUN_TEST(test_a_block_of_another_design_is_refused_by_name);
     RUN_TEST(test_reset_invalidates_both_slots);
     RUN_TEST(test_an_eeprom_that_does_not_answer_gives_defaults);
     return UNITY_END();

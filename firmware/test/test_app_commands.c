@@ -8,7 +8,9 @@
 
 #include "app.h"
 #include "app_harness.h"
+#include "app_crc16.h"
 #include "app_log.h"
+#include "app_params.h"
 #include "fake_drivers.h"
 #include "fake_hal.h"
 #include "ref_math.h"
@@ -97,13 +99,57 @@ static span_t span_of(raw_gen_t gen)
     return sp;
 }
 
-/* "(max + min) / 2" printed with 2 decimals, by hand */
-static void half_sum(int32_t mx, int32_t mn, char *buf, size_t size)
+/* "(max + min) / 2" printed with `dec` decimals, by hand */
+static void half_sum(int32_t mx, int32_t mn, uint8_t dec, char *buf, size_t size)
 {
     const int32_t sum = mx + mn;
     const int32_t mag = (sum < 0) ? -sum : sum;
-    (void)snprintf(buf, size, "%s%ld.%s", (sum < 0) ? "-" : "", (long)(mag / 2),
-                   (mag % 2 != 0) ? "50" : "00");
+    const char *frac = (mag % 2 != 0) ? "5000" : "0000";
+    (void)snprintf(buf, size, "%s%ld.%.*s", (sum < 0) ? "-" : "", (long)(mag / 2), (int)dec, frac);
+}
+
+/* decimals the firmware prints a parameter with: its fraction bits, at most 4 */
+static uint8_t param_decimals(const char *key)
+{
+    const int16_t k = app_param_find(key, (uint8_t)strlen(key));
+    TEST_ASSERT_TRUE_MESSAGE(k >= 0, key);
+    return (uint8_t)(INC_PARAMS[k].frac < 4u ? INC_PARAMS[k].frac : 4u);
+}
+
+/* Is the parameter group (instance) on the design's path? */
+static bool in_use(const char *group)
+{
+    uint8_t g;
+    for (g = 0u; g < INC_PARAM_GROUP_COUNT; g++) {
+        if (strcmp(INC_PARAM_GROUPS[g].name, group) == 0) {
+            return INC_PARAM_GROUPS[g].in_use != 0u;
+        }
+    }
+    TEST_FAIL_MESSAGE(group);
+    return false;
+}
+
+/* `w` with "key=value" lines (values in their units, converted to the raw
+ * integer of the parameter's format here) and their CRC; the output. */
+static const char *write_params(const char *const *keys, const double *values, uint8_t n)
+{
+    static char text[2048];
+    size_t len = 0u;
+    uint16_t crc = APP_CRC16_INIT;
+    uint8_t i;
+    len += (size_t)snprintf(text + len, sizeof text - len, "w\n");
+    for (i = 0u; i < n; i++) {
+        const int16_t k = app_param_find(keys[i], (uint8_t)strlen(keys[i]));
+        char line[64];
+        int w;
+        TEST_ASSERT_TRUE_MESSAGE(k >= 0, keys[i]);
+        w = snprintf(line, sizeof line, "%s=%ld\n", keys[i],
+                     (long)tm_round(values[i] * (double)(1UL << INC_PARAMS[k].frac)));
+        crc = app_crc16_update(crc, (const uint8_t *)line, (uint16_t)w);
+        len += (size_t)snprintf(text + len, sizeof text - len, "%s", line);
+    }
+    (void)snprintf(text + len, sizeof text - len, "crc=%04X\n", (unsigned)crc);
+    return harness_command(text, 'w');
 }
 
 static void assert_value(const char *out, const char *key, const char *expect)
@@ -114,13 +160,15 @@ static void assert_value(const char *out, const char *key, const char *expect)
 }
 
 /* offset_x..z = (max + min) / 2 of the fed turn (1.11), exactly */
-static void assert_hard_iron_offsets(const char *out, const span_t *sp)
+static void assert_hard_iron_offsets(const char *out, const span_t *sp, const char *part)
 {
     const char *keys[3] = {"offset_x", "offset_y", "offset_z"};
     char expect[32];
+    char key[48];
     uint8_t a;
     for (a = 0u; a < 3u; a++) {
-        half_sum(sp->max[a], sp->min[a], expect, sizeof expect);
+        (void)snprintf(key, sizeof key, "%s_calibrate.offset_%c_cnt", part, (char)('x' + a));
+        half_sum(sp->max[a], sp->min[a], param_decimals(key), expect, sizeof expect);
         assert_value(out, keys[a], expect);
     }
 }
@@ -171,6 +219,38 @@ static void test_the_reference_math_is_right(void)
     H_NEAR(0.5, tm_sin(TM_PI / 6.0), 1e-15);
 }
 
+/* The matrix path (1.12) (1.18) (1.22) written by `w` with the per-axis result of
+ * the fed turn: centre = (max + min) / 2, W = diag(scale_x, scale_y, 1). Then d,
+ * e, i, j expect the same numbers whichever calibration design.toml selects. */
+static void calibrate_path_like_per_axis(const char *part, const span_t *sp)
+{
+    char keys[12][48];
+    const char *kp[12];
+    double vals[12];
+    const double dx = (sp->max[0] - sp->min[0]) / 2.0;
+    const double dy = (sp->max[1] - sp->min[1]) / 2.0;
+    const double avg = (dx + dy) / 2.0;
+    const char *out;
+    uint8_t a;
+    uint8_t n = 0u;
+    for (a = 0u; a < 3u; a++) {
+        (void)snprintf(keys[n], sizeof keys[n], "%s_calibrate_matrix.c_%c_cnt", part, (char)('x' + a));
+        vals[n++] = (sp->max[a] + sp->min[a]) / 2.0;
+    }
+    for (a = 0u; a < 9u; a++) {
+        const uint8_t i = (uint8_t)(a / 3u);
+        const uint8_t j = (uint8_t)(a % 3u);
+        (void)snprintf(keys[n], sizeof keys[n], "%s_calibrate_matrix.w_%u%u", part, i, j);
+        vals[n++] = (i != j) ? 0.0 : ((i == 0u) ? avg / dx : ((i == 1u) ? avg / dy : 1.0));
+    }
+    for (a = 0u; a < n; a++) {
+        kp[a] = keys[a];
+    }
+    out = write_params(kp, vals, n);
+    TEST_ASSERT_NOT_NULL(out);
+    assert_value(out, "stored", "yes");
+}
+
 /* --- MMC ---------------------------------------------------------------------------- */
 
 static void test_a_prints_min_max_and_hard_iron_offsets_of_the_fed_turn(void)
@@ -178,7 +258,7 @@ static void test_a_prints_min_max_and_hard_iron_offsets_of_the_fed_turn(void)
     const span_t sp = span_of(mmc_raw);
     const char *out = harness_command("a\n", 'a');
     TEST_ASSERT_NOT_NULL(out);
-    assert_hard_iron_offsets(out, &sp);
+    assert_hard_iron_offsets(out, &sp, "mmc");
     H_NEAR(sp.max[0], harness_number(out, "max_x"), 0.0);
     H_NEAR(sp.min[1], harness_number(out, "min_y"), 0.0);
     H_NEAR(32768 + 150, harness_number(out, "offset_x"), 1.0); /* the fed hard iron */
@@ -205,14 +285,13 @@ static void test_b_prints_corrected_samples_deltas_and_per_axis_scales(void)
     TEST_ASSERT_NOT_NULL(harness_command("a\n", 'a'));
     out = harness_command("b\n", 'b');
     TEST_ASSERT_NOT_NULL(out);
-    H_NEAR(dx, harness_number(out, "delta_x"), 0.0);
-    H_NEAR(dy, harness_number(out, "delta_y"), 0.0);
     H_NEAR(avg / dx, harness_number(out, "scale_x"), 0.0002); /* (1.21) */
     H_NEAR(avg / dy, harness_number(out, "scale_y"), 0.0002);
-    H_NEAR(1.0, harness_number(out, "scale_z"), 0.0);
-    /* corrected max/min of a turn about the centre: +-delta */
-    H_NEAR(dx, harness_number(out, "max_x"), 0.0);
-    H_NEAR(-dx, harness_number(out, "min_x"), 0.0);
+    /* the extremes of the turn (their spans are 2 delta (1.19)) */
+    H_NEAR(sp.max[0], harness_number(out, "max_x"), 0.0);
+    H_NEAR(sp.min[0], harness_number(out, "min_x"), 0.0);
+    H_NEAR(2.0 * dy, harness_number(out, "max_y") - harness_number(out, "min_y"), 0.0);
+    assert_value(out, "mmc_calibrate.written", in_use("mmc_calibrate") ? "in_use" : "not_on_design_path");
     for (r = 0u; r < TURN; r += 50u) { /* rows: raw - offset (1.12) */
         drv_mmc5633_sample_t s;
         mmc_turn(r, &s);
@@ -233,6 +312,7 @@ static void test_c_d_e_apply_the_calibration(void)
     uint32_t r;
     TEST_ASSERT_NOT_NULL(harness_command("a\n", 'a'));
     TEST_ASSERT_NOT_NULL(harness_command("b\n", 'b'));
+    calibrate_path_like_per_axis("mmc", &sp);
     out = harness_command("c\n", 'c');
     TEST_ASSERT_NOT_NULL(out);
     for (r = 0u; r < TURN; r += 61u) {
@@ -280,17 +360,15 @@ static void test_f_and_g_for_the_bm_magnetometer(void)
     const double dy = (sp.max[1] - sp.min[1]) / 2.0;
     const char *out = harness_command("f\n", 'f');
     TEST_ASSERT_NOT_NULL(out);
-    assert_hard_iron_offsets(out, &sp);
+    assert_hard_iron_offsets(out, &sp, "bm");
     H_NEAR(-300, harness_number(out, "offset_x"), 1.0);
     out = harness_command("g\n", 'g');
     TEST_ASSERT_NOT_NULL(out);
-    H_NEAR(dx, harness_number(out, "delta_x"), 0.0);
     H_NEAR((dx + dy) / 2.0 / dx, harness_number(out, "scale_x"), 0.0002);
     H_NEAR((dx + dy) / 2.0 / dy, harness_number(out, "scale_y"), 0.0002);
-    /* corrected max/min of a turn about the centre: +-delta (BM output sQ14.1) */
-    H_NEAR(dx, harness_number(out, "max_x"), 0.0);
-    H_NEAR(-dy, harness_number(out, "min_y"), 0.0);
+    H_NEAR(2.0 * dx, harness_number(out, "max_x") - harness_number(out, "min_x"), 0.0);
     assert_value(out, "stored", "yes");
+    calibrate_path_like_per_axis("bm", &sp);
     /* j: BM azimuth of its printed calibrated x, y */
     out = harness_stream('j', 60u);
     TEST_ASSERT_NOT_NULL(out);
@@ -298,6 +376,20 @@ static void test_f_and_g_for_the_bm_magnetometer(void)
 }
 
 /* --- IMU ------------------------------------------------------------------------------ */
+
+/* The six-position path written by `w` with k's offsets of the fed board
+ * (10, -20, 76) and unit scales: l and m then expect the same numbers on
+ * either accelerometer calibration. */
+static void calibrate_accel_like_k(void)
+{
+    const char *keys[6] = {"accel_calibrate.offset_x_cnt", "accel_calibrate.offset_y_cnt",
+                           "accel_calibrate.offset_z_cnt", "accel_calibrate.scale_x",
+                           "accel_calibrate.scale_y", "accel_calibrate.scale_z"};
+    const double vals[6] = {10.0, -20.0, 76.0, 1.0, 1.0, 1.0};
+    const char *out = write_params(keys, vals, 6u);
+    TEST_ASSERT_NOT_NULL(out);
+    assert_value(out, "stored", "yes");
+}
 
 static void test_k_prints_the_means_at_rest_with_1_g_taken_off_z(void)
 {
@@ -324,17 +416,31 @@ static void test_the_widest_rows_are_not_cut(void)
     }
     out = harness_command("l\n", 'l');
     TEST_ASSERT_NOT_NULL(out);
-    /* "499,-32768 x 9,-32768.000 x 3": every column there, the last one whole */
+    /* every column of the widest values there, the last one whole */
     H_NEAR(499, harness_field(out, 499u, 0u), 0.0);
-    H_NEAR(-32768, harness_field(out, 499u, 9u), 0.0);
-    TEST_ASSERT_NOT_NULL(strstr(out, "\r\n499,-32768,-32768,-32768,-32768,-32768,-32768,-32768,"
-                                     "-32768,-32768,-32768.000,-32768.000,-32768.000\r\n"));
+    H_NEAR(-32768, harness_field(out, 499u, 7u), 0.0);
+    H_NEAR(-32768, harness_field(out, 499u, 12u), 0.0);
+    {
+        const char *row = strstr(out, "\r\n499,");
+        uint32_t commas = 0u;
+        TEST_ASSERT_NOT_NULL(row);
+        row += 2;
+        while (*row != '\r' && *row != '\0') {
+            commas += (*row == ',') ? 1u : 0u;
+            row++;
+        }
+        TEST_ASSERT_EQUAL_UINT32(12u, commas); /* i + 12 values */
+        TEST_ASSERT_TRUE(strlen("499,-32768,-32768,-32768,-32768.00,-32768.00,-32768.00,"
+                                "-32768,-32768,-32768,-32768.0000,-32768.0000,-32768.0000") <
+                         APP_LINE_MAX);
+    }
 }
 
 static void test_l_prints_raw_and_offset_corrected_values(void)
 {
     const char *out;
     TEST_ASSERT_NOT_NULL(harness_command("k\n", 'k'));
+    calibrate_accel_like_k();
     out = harness_command("l\n", 'l');
     TEST_ASSERT_NOT_NULL(out);
     /* row 0 is read 500 (even): dither +3 */
@@ -344,7 +450,7 @@ static void test_l_prints_raw_and_offset_corrected_values(void)
     H_NEAR(8, harness_field(out, 0u, 7u), 0.0); /* gx raw */
     H_NEAR(3, harness_field(out, 0u, 10u), 0.0005); /* gx cal = 8 - 5 */
     H_NEAR(-3, harness_field(out, 1u, 10u), 0.0005);
-    assert_value(out, "gyro_offset_x", "5.0000");
+    assert_value(out, "gyro_offset_apply.gx_offset_cnt", "5.0000");
 }
 
 static void test_m_tilt_of_known_attitudes(void)
@@ -352,6 +458,7 @@ static void test_m_tilt_of_known_attitudes(void)
     const double tilts[3] = {0.0, 30.0, 180.0};
     uint8_t k;
     TEST_ASSERT_NOT_NULL(harness_command("k\n", 'k'));
+    calibrate_accel_like_k();
     for (k = 0u; k < 3u; k++) {
         const double t = tilts[k] * PI / 180.0;
         const char *out;
@@ -411,7 +518,7 @@ static void test_n_azimuths_agree_at_rest_and_the_gyro_integrates_its_rate(void)
 static void test_calibrations_survive_a_power_cycle_and_s_prints_them(void)
 {
     const char *out;
-    char before[2048];
+    static char before[8192];
     const char *p;
     TEST_ASSERT_NOT_NULL(harness_command("k\n", 'k'));
     TEST_ASSERT_NOT_NULL(harness_command("a\n", 'a'));
@@ -419,8 +526,12 @@ static void test_calibrations_survive_a_power_cycle_and_s_prints_them(void)
     out = harness_command("s\n", 's');
     TEST_ASSERT_NOT_NULL(out);
     assert_value(out, "calibration_source", "eeprom");
-    assert_value(out, "accel_offset_z", "76.00");
-    p = strstr(out, "flags=");
+    assert_value(out, "accel_offset_apply.az_offset_cnt", "76.00");
+    assert_value(out, "accel_offset_apply.origin", "command_k");
+    assert_value(out, "mmc_calibrate.origin", "command_a");
+    assert_value(out, "bm_calibrate.origin", "command_f");
+    assert_value(out, "mmc_calibrate_matrix.origin", "default");
+    p = strstr(out, "params_layout=");
     TEST_ASSERT_NOT_NULL(p);
     (void)snprintf(before, sizeof before, "%s", p);
 
@@ -430,25 +541,25 @@ static void test_calibrations_survive_a_power_cycle_and_s_prints_them(void)
     TEST_ASSERT_NOT_NULL(out);
     assert_value(out, "calibration_source", "eeprom");
     assert_value(out, "generation", "3");
-    p = strstr(out, "flags=");
+    p = strstr(out, "params_layout=");
     TEST_ASSERT_NOT_NULL(p);
-    TEST_ASSERT_EQUAL_STRING(before, p); /* every value the same */
-    H_NEAR(0x01 | 0x04 | 0x10, harness_number(out, "flags"), 0.0);
+    TEST_ASSERT_EQUAL_STRING(before, p); /* every value and origin the same */
 }
 
 static void test_a_corrupt_block_falls_back_to_defaults_and_says_so(void)
 {
     const char *out;
     TEST_ASSERT_NOT_NULL(harness_command("k\n", 'k'));
-    fake_drv.eeprom[12] ^= 0xFFu; /* slot A, accel y offset */
+    fake_drv.eeprom[30] ^= 0xFFu; /* slot A, a parameter byte */
     harness_power_cycle(true);
     TEST_ASSERT_TRUE(harness_run_until(
         "WARN calibration: defaults_stored_block_corrupt, using the generated defaults", 5u));
     out = harness_command("s\n", 's');
     TEST_ASSERT_NOT_NULL(out);
     assert_value(out, "slot_a", "bad_crc");
-    assert_value(out, "accel_offset_z", "0.00");
-    assert_value(out, "mmc_offset_x", "32768.00");
+    assert_value(out, "accel_offset_apply.az_offset_cnt", "0.00");
+    assert_value(out, "mmc_calibrate.offset_x_cnt", "32768.0000");
+    assert_value(out, "accel_offset_apply.origin", "default");
 }
 
 static void test_r_resets_to_the_defaults(void)
@@ -460,9 +571,9 @@ static void test_r_resets_to_the_defaults(void)
     assert_value(out, "reset", "ok");
     assert_value(out, "calibration_source", "defaults_none_stored");
     out = harness_command("s\n", 's');
-    assert_value(out, "accel_offset_z", "0.00");
-    assert_value(out, "gyro_offset_x", "0.0000");
-    assert_value(out, "mmc_scale_x", "1.0000");
+    assert_value(out, "accel_offset_apply.az_offset_cnt", "0.00");
+    assert_value(out, "gyro_offset_apply.gx_offset_cnt", "0.0000");
+    assert_value(out, "mmc_calibrate.scale_x", "1.0000");
     harness_power_cycle(true);
     TEST_ASSERT_TRUE(harness_run_until("WARN calibration: defaults_none_stored", 5u));
 }
@@ -558,7 +669,7 @@ static void test_p_erases_everything_step_by_step_and_writes_the_calibration_bac
     harness_power_cycle(true);
     out = harness_command("s\n", 's');
     assert_value(out, "calibration_source", "eeprom");
-    assert_value(out, "accel_offset_z", "76.00");
+    assert_value(out, "accel_offset_apply.az_offset_cnt", "76.00");
 }
 
 static void test_a_failed_erase_step_ends_p_with_the_error(void)

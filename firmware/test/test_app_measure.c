@@ -74,7 +74,7 @@ static void test_start_up_calibrates_the_gyro_at_rest_with_a_blinking_green_led(
     TEST_ASSERT_EQUAL_UINT32(0u, app_log_used()); /* nothing logged yet */
     harness_run(1u);
     TEST_ASSERT_EQUAL(APP_MEASURE_RUN, app_measure_phase());
-    g = app_measure_gyro_offsets();
+    g = &app_measure_cal()->params.gyro_offset_apply; /* written by chain gyro_offsets */
     TEST_ASSERT_EQUAL_INT32((int32_t)5 << 18, g->gx_offset_cnt); /* the means, sQ13.18 */
     TEST_ASSERT_EQUAL_INT32(-((int32_t)7 << 18), g->gy_offset_cnt);
     TEST_ASSERT_EQUAL_INT32((int32_t)20 << 18, g->gz_offset_cnt);

@@ -63,7 +63,7 @@ static void test_parser_blanks_around_a_letter_are_ignored(void)
 
 static void test_parser_unknown_letters_and_symbols(void)
 {
-    const char *unknown = "qtuvwxyzA?0#";
+    const char *unknown = "quvyzA0#!";
     app_term_parser_t p;
     app_term_parser_init(&p);
     while (*unknown != '\0') {
@@ -178,10 +178,10 @@ static void test_unknown_command_error_text(void)
 {
     const char *out;
     fake_hal_clear_output();
-    fake_hal_send("x\r\n");
+    fake_hal_send("q\r\n");
     harness_run(3u);
     out = fake_hal_output();
-    TEST_ASSERT_EQUAL_STRING("ERR unknown command 'x'\r\n", out);
+    TEST_ASSERT_EQUAL_STRING("ERR unknown command 'q'\r\n", out);
 }
 
 static void test_malformed_nonprintable_and_overlong_lines_get_err_lines(void)
@@ -297,7 +297,7 @@ static void test_a_single_key_press_runs_its_command_after_a_pause(void)
     fake_hal_send("s");
     harness_run(20u); /* 200 ms: still waiting for more of the line */
     TEST_ASSERT_NULL(strstr(fake_hal_output(), "BEGIN s"));
-    TEST_ASSERT_TRUE(harness_run_until("END s\r\n", 10u));
+    TEST_ASSERT_TRUE(harness_run_until("END s\r\n", 60u));
     /* the Enter that may follow is an empty line: no error */
     fake_hal_clear_output();
     fake_hal_send("\r\n");

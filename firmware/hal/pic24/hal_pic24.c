@@ -296,7 +296,8 @@ uint32_t hal_micros(void)
     }
     IEC0bits.T1IE = 1u;
     /* TMR1 counts 0..PR1 over one tick of HAL_PIC24_TICK_US */
-    return ms * HAL_PIC24_TICK_US + ((uint32_t)t * HAL_PIC24_TICK_US) / ((uint32_t)PR1 + 1u);
+    return (uint32_t)(ms * (uint32_t)HAL_PIC24_TICK_US +
+                      ((uint32_t)t * (uint32_t)HAL_PIC24_TICK_US) / ((uint32_t)PR1 + 1u));
 }
 
 void hal_delay_us(uint16_t us)
