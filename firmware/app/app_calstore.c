@@ -141,35 +141,60 @@ app_cal_source_t app_calstore_load(app_cal_t *cal)
     return any_corrupt ? APP_CAL_SRC_CORRUPT : APP_CAL_SRC_NONE;
 }
 
-drv_status_t app_calstore_save(const app_cal_t *cal)
+/* the save in progress: written, not yet read back */
+static uint8_t s_pending[APP_CAL_BLOCK_BYTES];
+static uint8_t s_pending_slot = APP_CAL_NO_SLOT;
+static uint16_t s_pending_gen;
+
+drv_status_t app_calstore_save_start(const app_cal_t *cal)
 {
-    uint8_t block[APP_CAL_BLOCK_BYTES];
-    uint8_t check[APP_CAL_BLOCK_BYTES];
     const uint8_t target = (s_slot == 0u) ? 1u : 0u;
     const uint16_t gen = (s_slot == APP_CAL_NO_SLOT) ? 1u : (uint16_t)(s_generation + 1u);
     drv_status_t st;
-    uint8_t i;
 
-    app_cal_encode(cal, gen, block);
-    st = drv_cat24m01_write(k_slot_addr[target], block, (uint16_t)APP_CAL_BLOCK_BYTES);
+    app_cal_encode(cal, gen, s_pending);
+    s_pending_slot = APP_CAL_NO_SLOT;
+    st = drv_cat24m01_write(k_slot_addr[target], s_pending, (uint16_t)APP_CAL_BLOCK_BYTES);
     if (st != DRV_OK) {
         s_slot_state[target] = APP_CAL_SLOT_READ_ERROR;
         return st;
     }
+    s_pending_slot = target;
+    s_pending_gen = gen;
+    return DRV_OK;
+}
+
+drv_status_t app_calstore_save_finish(void)
+{
+    uint8_t check[APP_CAL_BLOCK_BYTES];
+    const uint8_t target = s_pending_slot;
+    drv_status_t st;
+    uint16_t i;
+
+    if (target == APP_CAL_NO_SLOT) {
+        return DRV_ERR_BUS; /* nothing written to finish */
+    }
+    s_pending_slot = APP_CAL_NO_SLOT;
     st = drv_cat24m01_read(k_slot_addr[target], check, (uint16_t)APP_CAL_BLOCK_BYTES);
     if (st != DRV_OK) {
         return st;
     }
     for (i = 0u; i < APP_CAL_BLOCK_BYTES; i++) {
-        if (check[i] != block[i]) {
+        if (check[i] != s_pending[i]) {
             s_slot_state[target] = APP_CAL_SLOT_BAD_CRC;
             return DRV_ERR_BUS; /* read back differs from what was written */
         }
     }
     s_slot = target;
-    s_generation = gen;
+    s_generation = s_pending_gen;
     s_slot_state[target] = APP_CAL_SLOT_VALID;
     return DRV_OK;
+}
+
+drv_status_t app_calstore_save(const app_cal_t *cal)
+{
+    const drv_status_t st = app_calstore_save_start(cal);
+    return (st == DRV_OK) ? app_calstore_save_finish() : st;
 }
 
 drv_status_t app_calstore_reset(void)

@@ -80,6 +80,10 @@ app_cal_source_t app_calstore_load(app_cal_t *cal);
 /* Write *cal to the other slot with the next generation (then it is the
  * newest); reads it back and checks it. */
 drv_status_t app_calstore_save(const app_cal_t *cal);
+/* The same in two passes, each inside a sample period: the write (one page,
+ * up to the 5 ms write cycle) and the read-back that makes it the slot in use. */
+drv_status_t app_calstore_save_start(const app_cal_t *cal);
+drv_status_t app_calstore_save_finish(void);
 /* Invalidate both slots (their magic overwritten with 0xFF). */
 drv_status_t app_calstore_reset(void);
 /* After load/save: the slot index in use (0 = A, 1 = B, 0xFF none), its generation,

@@ -93,6 +93,7 @@ static struct {
     uint32_t dropped0;
     bool stop;
     bool failed;
+    bool storing; /* a calibration save waits for its read-back pass */
     const char *fail_part;
     drv_status_t fail_status;
     inc_raw_t raw;
@@ -271,20 +272,38 @@ static void fail(const char *part, drv_status_t st)
     s_job.fail_status = st;
 }
 
+static void store_failed(drv_status_t st)
+{
+    app_line_t l;
+    app_line_begin(&l);
+    app_line_str(&l, "ERR eeprom ");
+    app_line_str(&l, drv_status_name(st));
+    app_line_str(&l, ": calibration in use but not stored");
+    (void)app_out_line(&l);
+}
+
+/* The save's first half (the page write); the read-back follows in a pass of
+ * its own (store_finish): both together would pass the 10 ms sample period. */
 static void store(void)
 {
-    const drv_status_t st = app_calstore_save(s_cal);
+    const drv_status_t st = app_calstore_save_start(s_cal);
+    if (st == DRV_OK) {
+        s_job.storing = true;
+    } else {
+        store_failed(st);
+    }
+}
+
+static void store_finish(void)
+{
+    const drv_status_t st = app_calstore_save_finish();
+    s_job.storing = false;
     if (st == DRV_OK) {
         s_source = APP_CAL_SRC_EEPROM;
         res_str("stored", "yes");
         res_u32("generation", app_calstore_generation());
     } else {
-        app_line_t l;
-        app_line_begin(&l);
-        app_line_str(&l, "ERR eeprom ");
-        app_line_str(&l, drv_status_name(st));
-        app_line_str(&l, ": calibration in use but not stored");
-        (void)app_out_line(&l);
+        store_failed(st);
     }
 }
 
@@ -762,6 +781,7 @@ void app_cmd_start(char c)
     s_job.n = 0u;
     s_job.stop = false;
     s_job.failed = false;
+    s_job.storing = false;
     s_job.fail_part = "";
     s_job.fail_status = DRV_OK;
     (void)memset(&s_job.u, 0, sizeof s_job.u);
@@ -958,7 +978,14 @@ static void do_finish(void)
     if (app_out_free() < APP_CMD_RESULT_ROOM) {
         return;
     }
-    finish_command(c);
+    if (s_job.storing) {
+        store_finish(); /* the pass after the write */
+    } else {
+        finish_command(c);
+        if (s_job.storing) {
+            return; /* END after the read-back */
+        }
+    }
     if (s_job.info->kind == K_STREAM) {
         res_u32("samples", s_job.n);
     }
