@@ -307,6 +307,7 @@ def raw_data(design: Design) -> list[dict[str, Any]]:
     src = raw_sources(design)
     names = [f"raw.{part}_{a}" for part in SENSOR_BITS for a in "xyz"]
     return [{"name": n[4:], "ctype": src[n].ctype, "lo": src[n].lo, "hi": src[n].hi,
+             "sensor": SENSOR_BITS[n[4:].split("_", 1)[0]],
              "lo_lit": c_literal(src[n].lo, src[n].ctype),
              "hi_lit": c_literal(src[n].hi, src[n].ctype)} for n in names]
 
@@ -335,6 +336,7 @@ def all_chain_data(design: Design, irs: list[BlockIR]) -> dict[str, Any]:
         g["in_use"] = g["name"] in used
     for c in data["chains"]:
         c["group_index"] = [index[g] for g in c["groups"]]
+        c["use_index"] = [index[n] for n in c["instances"] if n in index]
     for r in data["raw"]:
         r["range_check"] = _range_check(r)
         r["lo_i32"], r["hi_i32"] = (c_literal(r["lo"], "int32_t"), c_literal(r["hi"], "int32_t"))
