@@ -225,6 +225,61 @@ def cmd_verify(args: argparse.Namespace) -> int:
     return 0 if all(r.ok for r in rows) else 1
 
 
+def cmd_pil(args: argparse.Namespace) -> int:
+    import tempfile
+    from pathlib import Path
+
+    import numpy as np
+    from tqdm import tqdm
+
+    from . import REPO_ROOT
+    from .codegen.clib import CBlock, build_library
+    from .codegen.generate import export
+    from .models.plant.scenario import load_scenario, run_plant
+    from .models.system_run import raw_signals
+    from .verification.firmware_level import load_manifest
+    from .verification.harness import short_scenarios
+    from .verification.pil import format_table, run_pil
+    from .verification.terminal_client import TerminalError, open_port
+
+    d = _load_design(args.design)
+    say = _progress(args.quiet)
+    names = args.scenario or short_scenarios(d)
+    say("pil: lowering the models and building L2 (the generated C on this host)")
+    exp = export(d)
+    runs = []
+    with tempfile.TemporaryDirectory(prefix="inclino-pil-") as tmp:
+        lib = build_library(REPO_ROOT / "generated", Path(tmp))
+        blocks = {ir.instance: CBlock(lib, ir) for ir in exp.irs}
+        irs = {ir.instance: ir for ir in exp.irs}
+        manifest = load_manifest(REPO_ROOT / "generated")
+        try:
+            client = open_port(args.port, timeout=args.timeout)
+        except TerminalError as e:
+            raise SystemExit(f"inclino pil: {e}") from None
+        with client:
+            client.drain(quiet_s=0.3, limit_s=2.0)
+            for name in names:
+                sc = load_scenario(name)
+                raw = {k[4:]: v for k, v in raw_signals(run_plant(sc, d), np.int64).items()}
+                if args.samples:
+                    raw = {k: v[: args.samples] for k, v in raw.items()}
+                n = len(next(iter(raw.values())))
+                bar = tqdm(total=n, desc=f"pil {sc.name}", unit="sample", disable=args.quiet,
+                           leave=False)
+                try:
+                    runs.append(run_pil(client, d, sc.name, raw, manifest, irs,
+                                        lambda ir: blocks[ir.instance].step,
+                                        lambda ir: blocks[ir.instance].initial_state(),
+                                        progress=lambda _i, b=bar: b.update(1)))
+                except TerminalError as e:
+                    raise SystemExit(f"inclino pil: {args.port}: {sc.name}: {e}") from None
+                finally:
+                    bar.close()
+    print(format_table(runs))
+    return 0 if all(r.ok for r in runs) else 1
+
+
 def cmd_vectors(args: argparse.Namespace) -> int:
     from pathlib import Path
 
@@ -387,6 +442,16 @@ def build_parser() -> argparse.ArgumentParser:
                     help="run L5, the firmware on the virtual device (default yes)")
     sp.add_argument("--build-dir", metavar="DIR", help="keep the builds here")
     sp.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    sp = add("pil", cmd_pil, "processor in the loop: scenarios through the device's chain "
+             "over its terminal, compared with L2 bit for bit")
+    sp.add_argument("--port", required=True, help="the device's serial port (or the "
+                    "virtual device's pty, inclino-device --link PATH)")
+    sp.add_argument("scenario", nargs="*", help="scenarios (default: the short ones)")
+    sp.add_argument("--samples", type=int, default=0, metavar="N",
+                    help="only the first N samples of each scenario")
+    sp.add_argument("--timeout", type=float, default=10.0, metavar="S",
+                    help="seconds of silence before the device counts as gone")
+    sp.add_argument("--quiet", action="store_true", help="no progress on stderr")
     sp = add("accuracy", cmd_accuracy,
              "accuracy against the truth on the device's tests, next to the original and peers")
     sp.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
