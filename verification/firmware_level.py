@@ -145,17 +145,19 @@ def run_firmware_level(
     irs: list[BlockIR], step_for: Callable[[BlockIR], StepFn],
     initial_for: Callable[[BlockIR], dict[str, int]], calibration: Mapping[str, int],
     work_dir: Path | None = None, progress: Callable[[str], None] | None = None,
+    exe: Path | None = None, commands: str = CHAIN_COMMANDS,
 ) -> list[CommandCheck]:
-    """Every chain command of one scenario on the virtual device, against L2."""
+    """Every chain command of one scenario on the virtual device, against L2;
+    ``exe`` another build of the device (default: make firmware-host)."""
     say = progress or (lambda _m: None)
-    exe = build()
+    exe = exe or build()
     by = {ir.instance: ir for ir in irs}
     with tempfile.TemporaryDirectory(prefix="inclino-l5-") as tmp:
         root = work_dir or Path(tmp)
         period = 1.0 / design.sampling.sample_rate_hz
         csv_path = write_raw_csv(plant, root / f"{scenario}.csv", period)
         with VirtualDevice(csv_path, root / f"{scenario}.eeprom", root / f"{scenario}.pty",
-                           "--speed", SPEED, exe=exe, paused=True) as dev:
+                           "--speed", SPEED, exe=exe, paused=True) as dev:  # noqa: SIM117
             client = open_port(dev.port, timeout=30.0)
             try:
                 dev.control("start")
@@ -163,7 +165,7 @@ def run_firmware_level(
                 client.set_exact(True)
                 write_params(client, calibration)
                 checks = []
-                for letter in CHAIN_COMMANDS:
+                for letter in commands:
                     say(f"{scenario}: L5 command {letter}")
                     checks.append(check_command(client, scenario, letter, design, manifest,
                                                 by, step_for, initial_for))

@@ -152,3 +152,55 @@ def test_inclino_pil_on_the_virtual_device(device, capsys):
     out = capsys.readouterr().out
     assert code == 0, out
     assert "2 scenarios, 0 failing" in out
+
+
+def test_switching_the_calibration_path_changes_what_the_device_runs(tmp_path: Path):
+    """design.toml [calibration] per_axis / one_position, regenerated into a folder of
+    its own and the unchanged firmware/app built against it: the device's compass
+    and tilt now run the device's own calibration (mag_calibrate_apply (1.22),
+    accel_offset_apply (1.5)), and L5 finds its printed values equal to that
+    design's chain at L2."""
+    import shutil
+    import subprocess
+
+    from inclino.models.design import load_design as load
+
+    text = (inclino.REPO_ROOT / "models" / "design.toml").read_text()
+    text = text.replace('magnetometer = "ellipse"', 'magnetometer = "per_axis"')
+    text = text.replace('accelerometer = "six_position"', 'accelerometer = "one_position"')
+    toml = tmp_path / "design.toml"
+    toml.write_text(text)
+    d = load(toml)
+    gen = tmp_path / "generated"
+    from inclino.codegen.generate import write
+
+    exp = export(d)
+    write(exp, gen)
+    man = load_manifest(gen)
+    chains = {c["name"]: c for c in man["chains"]["chains"]}
+    assert "mmc_calibrate" in chains["mmc_compass"]["instances"]
+    assert "mmc_calibrate_matrix" not in chains["mmc_compass"]["instances"]
+    assert "accel_offset_apply" in chains["tilt"]["instances"]
+    # the firmware, unchanged, against this generated folder
+    root = inclino.REPO_ROOT / "firmware"
+    srcs = [*sorted((root / "app").glob("*.c")), *sorted((root / "drivers").glob("*.c")),
+            *sorted((root / "hal" / "host").glob("*.c")), *sorted(gen.glob("*.c"))]
+    inc = [gen, root / "hal", root / "drivers", root / "app", root / "hal" / "host"]
+    exe = tmp_path / "inclino-device"
+    cc = shutil.which("gcc")
+    assert cc is not None
+    r = subprocess.run([cc, "-std=c99", "-O1", "-Wall", "-Wextra", "-Wpedantic", "-Wconversion",
+                        "-Wsign-conversion", "-Werror", *(f"-I{p}" for p in inc),
+                        *map(str, srcs), "-o", str(exe)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr[-3000:]
+    lib = build_library(gen, tmp_path / "l2")
+    blocks = {ir.instance: CBlock(lib, ir) for ir in exp.irs}
+    step_for, initial_for = _steps(blocks)
+    plant = run_plant(load_scenario("smoke"), d)
+    cal = cosim.calibration(d, exp.irs, plant, step_for)
+    flat = {f"{i}.{p}": v for i, ps in cal.items() for p, v in ps.items()}
+    checks = run_firmware_level(d, "smoke", plant, man, exp.irs, step_for, initial_for, flat,
+                                exe=exe, commands="kabemd")
+    for c in checks:
+        assert c.ok, c.failures
+    assert {c.command: c.chain for c in checks}["e"] == "mmc_compass"
