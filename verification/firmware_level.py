@@ -13,7 +13,12 @@ the board reads its sensors. Over its own terminal, through the serial client
 3. runs every command that runs a generated chain (a..n), and compares every
    value the firmware printed, row by row and every result, with the same chain
    composed at L2 from the generated blocks (verification/chain_run.py) on the
-   raw counts of those rows and the parameters ``s`` printed before it.
+   raw counts of those rows and the parameters ``s`` printed before it;
+4. powers the device up on battery with that calibration stored: the gyro
+   offsets at rest, then the three modes (compass, gyro azimuth, tilt) one after
+   the other by button presses, and compares every value they logged in the
+   EEPROM (read back with ``o``) with the mode's chain at L2 on the scenario rows
+   the device read.
 
 Any difference is a failure naming the scenario, the command, the sample and the
 output.
@@ -157,7 +162,7 @@ def run_firmware_level(
         period = 1.0 / design.sampling.sample_rate_hz
         csv_path = write_raw_csv(plant, root / f"{scenario}.csv", period)
         with VirtualDevice(csv_path, root / f"{scenario}.eeprom", root / f"{scenario}.pty",
-                           "--speed", SPEED, exe=exe, paused=True) as dev:  # noqa: SIM117
+                           "--speed", SPEED, exe=exe, paused=True) as dev:
             client = open_port(dev.port, timeout=30.0)
             try:
                 dev.control("start")
@@ -177,3 +182,140 @@ def run_firmware_level(
 def load_manifest(gen_dir: Path) -> dict[str, Any]:
     data: dict[str, Any] = json.loads((gen_dir / "manifest.json").read_text(encoding="utf-8"))
     return data
+
+
+# --- the battery modes and their EEPROM log -------------------------------------------
+
+#: log record type -> the chain of that battery mode (firmware/app/app_measure.c)
+MODE_CHAINS = {"compass": "compass", "gyro_azimuth": "gyro_azimuth", "tilt": "tilt_mode"}
+MODE_SECONDS = 4.0  # simulated seconds each mode runs
+REST_SAMPLES = 500  # the gyro offsets at rest before the first mode (app_measure.h)
+
+
+def _wait_sim(dev: VirtualDevice, t_ms: float) -> None:
+    import time
+
+    while True:
+        st = dev.control("status")
+        now = int(st.split("t_ms=", 1)[1].split()[0])
+        if now >= t_ms:
+            return
+        time.sleep(0.02)
+
+
+def _log_records(client: TerminalClient) -> list[dict[str, int | str]]:
+    reply = client.command("o")
+    head = reply.header or []
+    return [{h: (v if h == "type" else int(v)) for h, v in zip(head, r, strict=True)}
+            for r in reply.rows]
+
+
+def _mode_samples(records: list[dict[str, int | str]], mode: str) -> list[dict[str, int | str]]:
+    return [r for r in records if r["type"] == mode]
+
+
+def check_mode(
+    scenario: str, mode: str, records: list[dict[str, int | str]], rows: Mapping[str, NDArray],
+    design: Design, manifest: Mapping[str, Any], irs: Mapping[str, BlockIR],
+    step_for: Callable[[BlockIR], StepFn], initial_for: Callable[[BlockIR], dict[str, int]],
+    params: Mapping[str, int], period_ms: float,
+) -> CommandCheck:
+    """One battery mode's logged values against its chain at L2 on the scenario rows
+    the device read. The row of the mode's first sample follows from the logged
+    time of record 0 (the sample is read within that row's period or the one
+    before); the gyro offsets are the rest chain's on the 500 rows before the first
+    mode. Both candidates are tried; one must match every record bit for bit."""
+    chain = manifest_chain(manifest, MODE_CHAINS[mode])
+    check = CommandCheck(scenario, f"battery {mode}", chain["name"], len(records))
+    if not records or records[0]["index"] != 0:
+        check.failures.append(f"{scenario}: battery mode {mode}: no record of sample 0 logged")
+        return check
+    last = int(records[-1]["index"]) + 1
+    base = int(int(records[0]["time_ms"]) // period_ms)
+    tried = []
+    for r0 in (base, base - 1):
+        p = dict(params)
+        window = {k: v[r0: r0 + last] for k, v in rows.items()}
+        got = np.asarray([int(r["value_deg"]) for r in records], dtype=np.int64)
+        idx = np.asarray([int(r["index"]) for r in records], dtype=np.int64)
+        want = run_chain_on(design, chain, irs, step_for, initial_for, window, p)
+        w = want.outputs["value"][idx] if want.outputs["value"].size >= last else None
+        if w is not None and np.array_equal(got, w):
+            check.samples = int(idx.size)
+            return check
+        tried.append((r0, w))
+    r0, w = tried[0]
+    got = np.asarray([int(r["value_deg"]) for r in records], dtype=np.int64)
+    k = int(np.flatnonzero(got != w)[0]) if w is not None else 0
+    check.failures.append(
+        f"{scenario}: battery mode {mode} (chain {chain['name']}): logged value of sample "
+        f"{records[k]['index']} is {int(got[k])}, L2 {int(w[k]) if w is not None else '-'} "
+        f"(first of the records that differ; rows {base - 1} and {base} tried as its start)")
+    return check
+
+
+def run_battery_level(
+    design: Design, scenario: str, plant: PlantRun, manifest: Mapping[str, Any],
+    irs: list[BlockIR], step_for: Callable[[BlockIR], StepFn],
+    initial_for: Callable[[BlockIR], dict[str, int]], calibration: Mapping[str, int],
+    exe: Path | None = None, progress: Callable[[str], None] | None = None,
+) -> list[CommandCheck]:
+    """The three battery modes (compass, gyro azimuth, tilt) with their EEPROM log."""
+    say = progress or (lambda _m: None)
+    exe = exe or build()
+    by = {ir.instance: ir for ir in irs}
+    period_ms = 1000.0 / design.sampling.sample_rate_hz
+    keys = {p["key"] for p in manifest["chains"]["params"]}
+    rows = {k[4:]: v for k, v in _raw(plant).items()}
+    with tempfile.TemporaryDirectory(prefix="inclino-l5b-") as tmp:
+        root = Path(tmp)
+        csv_path = write_raw_csv(plant, root / f"{scenario}.csv", period_ms / 1000.0)
+        eeprom = root / "e.bin"
+        with VirtualDevice(csv_path, eeprom, root / "a.pty", "--speed", SPEED, exe=exe,
+                           paused=True) as dev:  # the calibration, stored over USB
+            with open_port(dev.port, timeout=30.0) as client:
+                dev.control("start")
+                client.drain(quiet_s=0.3, limit_s=3.0)
+                client.set_exact(True)
+                write_params(client, calibration)
+                stored = read_params(client, keys)
+        say(f"{scenario}: L5 battery modes")
+        with VirtualDevice(csv_path, eeprom, root / "b.pty", "--speed", SPEED, "--usb", "0",
+                           "--scenario-end", "hold", exe=exe, paused=True) as dev:
+            dev.control("start")
+            t = REST_SAMPLES * period_ms + 500.0
+            for _ in range(2):
+                t += MODE_SECONDS * 1000.0
+                _wait_sim(dev, t)
+                dev.control("press")
+            _wait_sim(dev, t + MODE_SECONDS * 1000.0)
+            dev.control("usb 1")
+            with open_port(dev.port, timeout=30.0) as client:
+                client.drain(quiet_s=0.5, limit_s=3.0)
+                client.set_exact(True)
+                records = _log_records(client)
+    first = min((int(r["time_ms"]) for r in records), default=0)
+    rest0 = int(first // period_ms) - REST_SAMPLES
+    gyro = manifest_chain(manifest, "gyro_offsets")
+    checks = []
+    for mode in MODE_CHAINS:
+        params = dict(stored)
+        for r0 in (rest0, rest0 - 1):  # the rest calibration's rows end where the mode starts
+            if r0 < 0:
+                continue
+            rest = run_chain_on(design, gyro, by, step_for, initial_for,
+                                {k: v[r0: r0 + REST_SAMPLES] for k, v in rows.items()}, params)
+            p = params | {f"gyro_offset_apply.g{a}_offset_cnt": rest.results[f"gyro_offset_{a}"]
+                          for a in "xyz"}
+            c = check_mode(scenario, mode, _mode_samples(records, mode), rows, design, manifest,
+                           by, step_for, initial_for, p, period_ms)
+            if c.ok or r0 == rest0 - 1:
+                checks.append(c)
+                break
+    return checks
+
+
+def _raw(plant: PlantRun) -> dict[str, NDArray[np.int64]]:
+    from inclino.models.system_run import raw_signals
+
+    return raw_signals(plant, np.int64)

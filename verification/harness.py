@@ -87,7 +87,7 @@ def firmware_rows(design: Design, sc: str, plant: PlantRun, exp: Export, gen: Pa
                   c_blocks: dict[str, CBlock], say: Callable[[str], None]) -> list[Row]:
     """Level L5: every chain command on the virtual device against the chain at L2."""
     from .cosim import calibration
-    from .firmware_level import load_manifest, run_firmware_level
+    from .firmware_level import load_manifest, run_battery_level, run_firmware_level
 
     def step_for(ir: BlockIR) -> StepFn:
         return c_blocks[ir.instance].step
@@ -97,8 +97,11 @@ def firmware_rows(design: Design, sc: str, plant: PlantRun, exp: Export, gen: Pa
 
     cal = calibration(design, exp.irs, plant, step_for)
     flat = {f"{i}.{p}": v for i, ps in cal.items() for p, v in ps.items()}
-    checks = run_firmware_level(design, sc, plant, load_manifest(gen), exp.irs, step_for,
-                                initial_for, flat, progress=say)
+    man = load_manifest(gen)
+    checks = run_firmware_level(design, sc, plant, man, exp.irs, step_for, initial_for, flat,
+                                progress=say)
+    checks += run_battery_level(design, sc, plant, man, exp.irs, step_for, initial_for, flat,
+                                progress=say)
     return [Row(sc, f"firmware {c.command}: {c.chain}", "app", c.samples, None, None, 0.0, "",
                 c.failures, l2_l5=c.ok) for c in checks]
 

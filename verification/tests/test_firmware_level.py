@@ -45,15 +45,15 @@ def l2(tmp_path_factory: pytest.TempPathFactory):
     return exp, blocks
 
 
-def _steps(blocks, corrupt: str | None = None):
+def _steps(blocks, corrupt: str | None = None, delta: int = 1):
     def step_for(ir):
         step = blocks[ir.instance].step
         if ir.instance != corrupt:
             return step
 
-        def wrong(inputs, params, state):  # one LSB off on every output
+        def wrong(inputs, params, state):  # `delta` LSBs off on every output
             outs, st = step(inputs, params, state)
-            return {k: v + 1 for k, v in outs.items()}, st
+            return {k: v + delta for k, v in outs.items()}, st
         return wrong
 
     return step_for, (lambda ir: blocks[ir.instance].initial_state())
@@ -204,3 +204,22 @@ def test_switching_the_calibration_path_changes_what_the_device_runs(tmp_path: P
     for c in checks:
         assert c.ok, c.failures
     assert {c.command: c.chain for c in checks}["e"] == "mmc_compass"
+
+
+def test_the_battery_modes_log_their_chain_at_l2(l2):
+    from inclino.verification.firmware_level import run_battery_level
+
+    exp, blocks = l2
+    plant = run_plant(load_scenario("slow_two_turns"), DESIGN)
+    cal = cosim.calibration(DESIGN, exp.irs, plant, _steps(blocks)[0])
+    flat = {f"{i}.{p}": v for i, ps in cal.items() for p, v in ps.items()}
+    checks = run_battery_level(DESIGN, "slow_two_turns", plant, load_manifest(GEN), exp.irs,
+                               *_steps(blocks), flat)
+    assert [c.chain for c in checks] == ["compass", "gyro_azimuth", "tilt_mode"]
+    for c in checks:
+        assert c.ok and c.samples >= 30, (c.samples, c.failures)
+    # the same log against a wrong filter: the compass fails by name
+    bad = run_battery_level(DESIGN, "slow_two_turns", plant, load_manifest(GEN), exp.irs,
+                            *_steps(blocks, corrupt="comp_filter", delta=1 << 16), flat)
+    assert not bad[0].ok and "battery mode compass" in bad[0].failures[0]
+    assert bad[2].ok  # the tilt has no filter
