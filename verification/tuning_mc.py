@@ -26,6 +26,7 @@ order, so both give bit-identical sums and the same optimum for the same seeds.
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 from abc import ABC, abstractmethod
@@ -40,11 +41,12 @@ import numpy as np
 from inclino.models.angles import wrap180, wrap180_sx, wrap360, wrap360_sx
 from inclino.models.blocks import ModelError
 from inclino.models.complementary import CfCoefficients, cf_coefficients
-from inclino.models.design import Design
+from inclino.models.design import Design, load_design
 from inclino.models.integrators import HEADING_RATE_PER_GZ
 from inclino.models.pipeline import run_float_model
 from inclino.models.plant.disturbance import HeadingDisturbance, disturbed_mask
 from inclino.models.plant.scenario import ScenarioError, load_scenario, run_plant
+from inclino.models.system import Instance, instance, start_state
 from numpy.typing import NDArray
 from tqdm import tqdm
 
@@ -191,13 +193,28 @@ class RunData:
         return int(self.test_idx.size)
 
 
+@functools.lru_cache(maxsize=1)
+def _filter_instance() -> Instance:
+    return instance(load_design(), "comp_filter")
+
+
+def filter_start(gz_dps: FloatArray, mag_deg: FloatArray) -> tuple[float, float, float]:
+    """(azimuth, held MMC azimuth, held rate in dps) before the first step: the system's
+    one start rule (models/system.py start_state) on the first inputs."""
+    cf = _filter_instance()
+    first = {cf.inputs["mag_azimuth_deg"]: float(mag_deg[0]), cf.inputs["gz_dps"]: float(gz_dps[0])}
+    st = start_state(cf, first)
+    return (st["azimuth_deg"], st.get("mag_hold_deg", float(mag_deg[0])),
+            st.get("gz_hold_dps", float(gz_dps[0])))
+
+
 def filter_grid(
     gz_dps: FloatArray, mag_deg: FloatArray, coeffs: Sequence[CfCoefficients]
 ) -> FloatArray:
     """The float model's filter step (models/complementary.py) for many crossovers.
 
     Returns (N, G): the azimuth after each sample for each coefficient set, started
-    as the pipeline starts it (state = first MMC azimuth, held inputs = first inputs).
+    by the system's start rule (:func:`filter_start`).
     """
     b0 = np.array([c.b0 for c in coeffs])
     b1 = np.array([c.b1 for c in coeffs])
@@ -206,8 +223,9 @@ def filter_grid(
     g = HEADING_RATE_PER_GZ * np.asarray(gz_dps, dtype=float)
     m = np.asarray(mag_deg, dtype=float)
     out = np.empty((m.size, len(coeffs)))
-    psi = np.full(len(coeffs), m[0])
-    m_prev, g_prev = m[0], g[0]
+    psi0, m_prev, gz_prev = filter_start(gz_dps, mag_deg)
+    psi = np.full(len(coeffs), psi0)
+    g_prev = HEADING_RATE_PER_GZ * gz_prev
     for k in range(m.size):
         incr = b0 * wrap180(m[k] - psi) + b1 * wrap180(m_prev - psi) + g0 * g[k] + g1 * g_prev
         psi = wrap360(psi + incr)
@@ -278,9 +296,11 @@ def unrolled_mse(runs: Sequence[RunData], dt_s: float, method: str) -> ca.Functi
     for r in runs:
         m = r.mag_azimuth_deg
         w = HEADING_RATE_PER_GZ * r.gz_dps
-        u = np.vstack([m, np.r_[m[0], m[:-1]], w, np.r_[w[0], w[:-1]]])
+        psi0, m_hold, gz_hold = filter_start(r.gz_dps, m)
+        u = np.vstack([m, np.r_[m_hold, m[:-1]], w,
+                       np.r_[HEADING_RATE_PER_GZ * gz_hold, w[:-1]]])
         roll = step.mapaccum(f"cf_{r.scenario}_{r.seed}", m.size)
-        psi = roll(float(m[0]), ca.DM(u), ca.repmat(coeffs, 1, m.size))
+        psi = roll(psi0, ca.DM(u), ca.repmat(coeffs, 1, m.size))
         sel = ca.DM(np.isin(np.arange(m.size), r.test_idx).astype(float)).T
         err = wrap180_sx(psi - ca.DM(r.truth_deg).T)
         total = total + ca.dot(sel, err * err)
