@@ -68,6 +68,33 @@ class CommandCheck:
         return not self.failures
 
 
+def build_device(gen_dir: Path, out_dir: Path) -> Path:
+    """The virtual device built against ``gen_dir`` (the generated code being verified,
+    which need not be the repository's generated/): firmware/app, drivers and the host
+    HAL unchanged, the same strict flags as ``make firmware-host``."""
+    import shutil
+    import subprocess
+
+    import inclino
+
+    fw = inclino.REPO_ROOT / "firmware"
+    cc = shutil.which("gcc")
+    if cc is None:
+        raise RuntimeError("gcc is needed to build the virtual device for L5")
+    srcs = [*sorted((fw / "app").glob("*.c")), *sorted((fw / "drivers").glob("*.c")),
+            *sorted((fw / "hal" / "host").glob("*.c")), *sorted(gen_dir.glob("*.c"))]
+    inc = [gen_dir, fw / "hal", fw / "drivers", fw / "app", fw / "hal" / "host"]
+    out_dir.mkdir(parents=True, exist_ok=True)
+    exe = out_dir / "inclino-device"
+    r = subprocess.run([cc, "-std=c99", "-O1", "-Wall", "-Wextra", "-Wpedantic", "-Wconversion",
+                        "-Wsign-conversion", "-Werror", *(f"-I{p}" for p in inc),
+                        *map(str, srcs), "-o", str(exe)], capture_output=True, text=True)
+    if r.returncode != 0:
+        raise RuntimeError(f"the virtual device does not build against {gen_dir}:\n"
+                           f"{r.stderr[-4000:]}")
+    return exe
+
+
 def write_raw_csv(plant: PlantRun, path: Path, period_s: float) -> Path:
     """The scenario's raw counts in the file format the virtual device reads."""
     cols = {"accel": plant.accel_raw, "gyro": plant.gyro_raw, "mmc": plant.mmc_raw,

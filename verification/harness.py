@@ -84,7 +84,8 @@ def short_scenarios(design: Design) -> list[str]:
 
 
 def firmware_rows(design: Design, sc: str, plant: PlantRun, exp: Export, gen: Path,
-                  c_blocks: dict[str, CBlock], say: Callable[[str], None]) -> list[Row]:
+                  c_blocks: dict[str, CBlock], say: Callable[[str], None],
+                  exe: Path) -> list[Row]:
     """Level L5: every chain command on the virtual device against the chain at L2."""
     from .cosim import calibration
     from .firmware_level import load_manifest, run_battery_level, run_firmware_level
@@ -99,9 +100,9 @@ def firmware_rows(design: Design, sc: str, plant: PlantRun, exp: Export, gen: Pa
     flat = {f"{i}.{p}": v for i, ps in cal.items() for p, v in ps.items()}
     man = load_manifest(gen)
     checks = run_firmware_level(design, sc, plant, man, exp.irs, step_for, initial_for, flat,
-                                progress=say)
+                                progress=say, exe=exe)
     checks += run_battery_level(design, sc, plant, man, exp.irs, step_for, initial_for, flat,
-                                progress=say)
+                                progress=say, exe=exe)
     return [Row(sc, f"firmware {c.command}: {c.chain}", "app", c.samples, None, None, 0.0, "",
                 c.failures, l2_l5=c.ok) for c in checks]
 
@@ -137,6 +138,12 @@ def verify(
             if l3:
                 raise
     rows: list[Row] = []
+    exe = None
+    if l5:
+        from .firmware_level import build_device
+
+        say("L5: the virtual device against the generated code verified")
+        exe = build_device(gen, build_dir / "firmware")
     try:
         for sc in scenarios:
             plant = run_plant(load_scenario(sc), design)
@@ -173,8 +180,8 @@ def verify(
                         )
                 rows.append(Row(sc, name, run.ir.block, int(run.samples.size), l1l2, l2l3,
                                 worst, worst_out, fails))
-            if l5:
-                rows += firmware_rows(design, sc, plant, exp, gen, c_blocks, say)
+            if exe is not None:
+                rows += firmware_rows(design, sc, plant, exp, gen, c_blocks, say, exe)
     finally:
         if l3_ctx is not None:
             l3_ctx.close()
