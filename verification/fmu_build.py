@@ -14,6 +14,7 @@ raises :class:`FmuError` with the command's output, silence otherwise.
 
 from __future__ import annotations
 
+import re
 import shutil
 import subprocess
 import sys
@@ -27,8 +28,22 @@ from inclino.codegen.errors import CodegenError
 
 import inclino
 
-#: the project's warning set, errors included (Makefile C_WARN), for the FMU sources
-C_FLAGS = "-std=c99 -Wall -Wextra -Wpedantic -Wconversion -Wsign-conversion -Werror"
+#: the project's warning set, errors included (Makefile C_WARN), for the FMU sources;
+#: hidden visibility: the binaries export the FMI functions only (FMI2_Export and
+#: FMI3_Export mark those "default")
+C_FLAGS = ("-std=c99 -Wall -Wextra -Wpedantic -Wconversion -Wsign-conversion -Werror "
+           "-fvisibility=hidden")
+
+#: the most samples one doStep runs (a step of n sample periods runs n samples); it
+#: bounds the time one call takes: 2**20 samples, 10485.76 s at 100 Hz
+MAX_SAMPLES_PER_STEP = 1 << 20
+
+#: a file-scope definition with external linkage in generated/*.c: a line that starts
+#: with its type (not static, typedef or a directive) and names an inc_/INC_ identifier
+#: followed by "(", "[" or "=" (the layout templates/c/ writes)
+_EXTERNAL_DEF = re.compile(
+    r"^(?!static\b|typedef\b|extern\b|#|\s)[A-Za-z_][\w \*]*?\b((?:inc|INC)_\w+)\s*[(\[=]",
+    re.M)
 
 
 class FmuError(CodegenError):
@@ -60,6 +75,23 @@ def c_double(x: float) -> str:
     if r in ("inf", "-inf", "nan"):
         raise FmuError(f"cannot write {r} as a C constant")
     return r if any(c in r for c in ".e") else r + ".0"
+
+
+def external_names(gen_dir: Path) -> list[str]:
+    """Every name that generated/*.c defines with external linkage (functions, tables)."""
+    names: set[str] = set()
+    for path in sorted(gen_dir.glob("*.c")):
+        names.update(m.group(1) for m in _EXTERNAL_DEF.finditer(path.read_text("utf-8")))
+    if not names:
+        raise FmuError(f"{gen_dir}: no external definitions found in *.c; run `make generate`")
+    return sorted(names)
+
+
+def names_header(header: str, prefix: str, gen_dir: Path) -> str:
+    """``header``: a #define per external name of generated/, to ``prefix`` + the name."""
+    guard = re.sub(r"\W", "_", header).upper()
+    return render("names.h.j2", {"names_header": header, "prefix": prefix, "guard": guard,
+                                 "names": external_names(gen_dir)})
 
 
 def render(template: str, data: Mapping[str, Any]) -> str:

@@ -12,8 +12,15 @@ chain :func:`inclino.verification.levels.run_chain` runs at L2: every instance o
 phase ``"sample"`` in data-flow order, each input wired as in models/system.py.
 The step reads the raw counts set before it and its outputs (visible after it)
 are that sample's results, so the result at ``t_(k+1)`` belongs to the inputs
-of ``t_k``. The communication step must equal the sample period; any other
-step is refused with ``fmi2Error`` and a logged message.
+of ``t_k``. A communication step of n sample periods runs n samples, the
+inputs held (as Reference-FMUs do with a fixed internal step); a step that is
+not a multiple of the period, or a NaN or infinite time or step, is refused
+with ``fmi2Error`` and a logged message.
+
+generated/ is compiled inside the wrapper's translation unit with every external
+name prefixed (:data:`NAME_PREFIX`, ``templates/fmu/names.h.j2``) and hidden, so
+the binary exports the ``fmi2*`` functions only and the FMI 2.0 and FMI 3.0
+controllers link into one program.
 
 Variables:
 
@@ -42,14 +49,31 @@ from typing import Any
 
 from inclino.codegen.emit import c_literal
 from inclino.codegen.fmt import CTYPE_BITS, container_range
+from inclino.models.azimuth import convention_offset_deg
 from inclino.models.design import Design
 from inclino.models.system import FreeParameter, Instance, raw_sources, system
 
 import inclino
 
-from .fmu_build import FmuError, c_double, compile_binary, pack, render, write_unpacked
+from .fmu_build import (
+    MAX_SAMPLES_PER_STEP,
+    FmuError,
+    c_double,
+    compile_binary,
+    names_header,
+    pack,
+    render,
+    write_unpacked,
+)
 
 MODEL_IDENTIFIER = "inclino_controller"
+#: generated/'s external names in this FMU: prefixed (templates/fmu/names.h.j2), so the
+#: FMI 2.0 and FMI 3.0 controllers link into one program
+NAME_PREFIX = "inclino_c2_"
+NAMES_HEADER = "inclino_fmu_controller_names.h"
+#: the DefaultExperiment's stop time: a run of 1000 samples (with an input file, give
+#: its end: fmpy simulate --stop-time)
+DEFAULT_STOP_TIME_S = 10.0
 RAW_CHANNELS = tuple(f"raw.{p}_{a}" for p in ("accel", "gyro", "mmc", "bm") for a in "xyz")
 #: units FMI knows by name in this model description (UnitDefinitions)
 UNITS = ("count", "deg", "deg/s", "s", "Hz")
@@ -96,11 +120,19 @@ class ControllerData:
     int_outputs: list[dict[str, Any]] = field(default_factory=list)
     constants: list[dict[str, Any]] = field(default_factory=list)
     manifest: dict[str, Any] = field(default_factory=dict)
-    sources: list[str] = field(default_factory=list)  # .c files of sources/
+    sources: list[str] = field(default_factory=list)  # the .c file(s) the build compiles
+    generated_c: list[str] = field(default_factory=list)  # generated/*.c, in the wrapper
 
     @property
     def outputs(self) -> list[Var]:
         return [v for v in self.variables if v.causality == "output"]
+
+
+def convention_text(convention: str) -> str:
+    """The azimuth convention in words (models/azimuth.py CONVENTION_OFFSET_DEG)."""
+    north = round(convention_offset_deg(convention))
+    return (f"{convention} convention (design.toml [output] azimuth_convention: 0..360 deg, "
+            f"clockwise, north = {north}, east = {(north + 90) % 360})")
 
 
 def load_manifest(gen_dir: Path) -> dict[str, Any]:
@@ -274,6 +306,8 @@ def controller_data(design: Design, manifest: dict[str, Any]) -> ControllerData:
             d.params.append({"vr": vr_real, "slot": len(d.params), "inst": inst.name,
                              "field": s["name"], "ctype": ctype, "scale": c_double(scale),
                              "lo": c_double(float(lo)), "hi": c_double(float(hi)),
+                             "min": c_double(lo * scale), "max": c_double(hi * scale),
+                             "format": f"{s['format']['text']} ({ctype})",
                              "start": c_double(start), "name": name})
             vr_real += 1
 
@@ -283,6 +317,8 @@ def controller_data(design: Design, manifest: dict[str, Any]) -> ControllerData:
             name = f"{inst.name}.{s['name']}"
             scale = _scale(s)
             wrap = ", binary angle (wraps at 360 deg)" if s["binary_angle"] else ""
+            if s["name"].startswith("azimuth"):
+                wrap += "; " + convention_text(design.output.azimuth_convention)
             add(Var(name, vr_real, "Real", "output", "discrete",
                     f"{s['unit']}; {s['format']['text']}, LSB {scale!r}{wrap}; "
                     f"error <= {s['error_bound']:.6g} {s['unit']} vs the float model",
@@ -301,8 +337,9 @@ def controller_data(design: Design, manifest: dict[str, Any]) -> ControllerData:
                 vr_int += 1
 
     consts = [
-        ("sample_period_s", period, "s", "the communication step: one sample "
-         "(design.toml [sampling] sample_rate_hz); any other step is refused"),
+        ("sample_period_s", period, "s", "one sample (design.toml [sampling] "
+         "sample_rate_hz): a communication step of n sample periods runs n samples; a step "
+         "that is not a multiple of it is refused"),
         ("sample_rate_hz", design.sampling.sample_rate_hz, "Hz",
          "design.toml [sampling] sample_rate_hz, fixed by generation"),
         ("crossover_hz", float(manifest["crossover_hz"]), "Hz",
@@ -323,13 +360,19 @@ def controller_data(design: Design, manifest: dict[str, Any]) -> ControllerData:
 def model_description(d: ControllerData) -> str:
     return render("controller_md.xml.j2", {
         "d": d, "model_identifier": MODEL_IDENTIFIER, "units": UNITS,
-        "version": inclino.__version__,
+        "version": inclino.__version__, "stop_time": DEFAULT_STOP_TIME_S,
     })
 
 
+def wrapper_data(d: ControllerData, prefix: str, header: str) -> dict[str, Any]:
+    """What the wrapper templates share: the chain, the unity build, the step bound."""
+    return {"d": d, "version": inclino.__version__, "names_header": header, "prefix": prefix,
+            "generated_c": d.generated_c, "max_samples_per_step": MAX_SAMPLES_PER_STEP}
+
+
 def wrapper_source(d: ControllerData) -> str:
-    return render("controller.c.j2", {"d": d, "model_identifier": MODEL_IDENTIFIER,
-                                      "version": inclino.__version__})
+    return render("controller.c.j2", wrapper_data(d, NAME_PREFIX, NAMES_HEADER)
+                  | {"model_identifier": MODEL_IDENTIFIER})
 
 
 def build_controller(
@@ -338,19 +381,16 @@ def build_controller(
     """``out_dir/controller.fmu``: sources (wrapper + generated/) and a binary for this host."""
     gen = gen_dir or inclino.REPO_ROOT / "generated"
     d = controller_data(design, load_manifest(gen))
-    d.sources = source_files(gen)
+    d.sources = ["inclino_fmu_controller.c"]
+    d.generated_c = sorted(p.name for p in gen.glob("*.c"))
     unpacked = out_dir / "controller"
     write_unpacked(
         unpacked,
         model_description(d),
-        {"inclino_fmu_controller.c": wrapper_source(d)},
+        {"inclino_fmu_controller.c": wrapper_source(d),
+         NAMES_HEADER: names_header(NAMES_HEADER, NAME_PREFIX, gen)},
         copied_sources=sorted([*gen.glob("*.c"), *gen.glob("*.h")]),
     )
     if compile_it:
         compile_binary(unpacked, out_dir / "cmake-controller")
     return pack(unpacked, out_dir / "controller.fmu")
-
-
-def source_files(gen_dir: Path) -> list[str]:
-    """The .c files the model description lists (wrapper first)."""
-    return ["inclino_fmu_controller.c", *sorted(p.name for p in gen_dir.glob("*.c"))]

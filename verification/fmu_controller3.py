@@ -31,10 +31,18 @@ from numpy.typing import NDArray
 
 import inclino
 
-from .fmu_build import FmuError, compile_binary, pack, render, write_unpacked
-from .fmu_controller import ControllerData, controller_data, load_manifest
+from .fmu_build import FmuError, compile_binary, names_header, pack, render, write_unpacked
+from .fmu_controller import (
+    DEFAULT_STOP_TIME_S,
+    ControllerData,
+    controller_data,
+    load_manifest,
+    wrapper_data,
+)
 
 MODEL_IDENTIFIER = "inclino_controller3"
+NAME_PREFIX = "inclino_c3_"  # generated/'s external names in this FMU (fmu_controller.py)
+NAMES_HEADER = "inclino_fmu_controller3_names.h"
 FLOAT_VR_BASE = 1000
 #: the FMI 3 functions the wrapper implements; every other one is a stub
 IMPLEMENTED = frozenset({
@@ -116,18 +124,21 @@ def build_controller3(design: Design, out_dir: Path, gen_dir: Path | None = None
     """``out_dir/controller_fmi3.fmu``: FMI 3.0 CS, sources and a binary for this host."""
     gen = gen_dir or inclino.REPO_ROOT / "generated"
     d = controller_data(design, load_manifest(gen))
-    sources = ["inclino_fmu_controller3.c", *sorted(p.name for p in gen.glob("*.c"))]
+    d.generated_c = sorted(p.name for p in gen.glob("*.c"))
     vars3 = fmi3_variables(d)
-    data = {"d": d, "v3": vars3, "stubs": fmi3_stubs(), "model_identifier": MODEL_IDENTIFIER,
-            "version": inclino.__version__, "sources": sources, "vr_base": FLOAT_VR_BASE,
-            "by_type": {t: [v for v in vars3 if v["type"] == t]
-                        for t in ("Int16", "UInt16", "UInt32", "Float64")}}
+    data = wrapper_data(d, NAME_PREFIX, NAMES_HEADER) | {
+        "v3": vars3, "stubs": fmi3_stubs(), "model_identifier": MODEL_IDENTIFIER,
+        "sources": ["inclino_fmu_controller3.c"], "vr_base": FLOAT_VR_BASE,
+        "stop_time": DEFAULT_STOP_TIME_S,
+        "by_type": {t: [v for v in vars3 if v["type"] == t]
+                    for t in ("Int16", "UInt16", "UInt32", "Float64")}}
     unpacked = out_dir / "controller_fmi3"
     write_unpacked(
         unpacked,
         render("controller3_md.xml.j2", data),
         {"inclino_fmu_controller3.c": render("controller3.c.j2", data),
-         "buildDescription.xml": render("build_description.xml.j2", data)},
+         "buildDescription.xml": render("build_description.xml.j2", data),
+         NAMES_HEADER: names_header(NAMES_HEADER, NAME_PREFIX, gen)},
         copied_sources=sorted([*gen.glob("*.c"), *gen.glob("*.h")]),
     )
     if compile_it:

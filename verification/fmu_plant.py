@@ -41,6 +41,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from inclino.models.azimuth import compass_to_convention
 from inclino.models.design import Design
 from inclino.models.plant.scenario import _STREAMS, PlantRun, Scenario, run_plant
 from inclino.models.plant.sensors import INT16_MAX, INT16_MIN, _hold_indices, _odr
@@ -48,7 +49,8 @@ from numpy.typing import NDArray
 
 import inclino
 
-from .fmu_build import c_double, compile_binary, pack, render, write_unpacked
+from .fmu_build import MAX_SAMPLES_PER_STEP, c_double, compile_binary, pack, render, write_unpacked
+from .fmu_controller import convention_text
 
 MODEL_IDENTIFIER = "inclino_plant"
 PARTS = ("accel", "gyro", "mmc", "bm")
@@ -108,6 +110,7 @@ class PlantData:
     truth: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 11)))
     variables: list[dict[str, Any]] = field(default_factory=list)
     period_vr: int = 0
+    azimuth_convention: str = "device"
 
 
 def sensor_draws(seed: int, m: dict[str, int]) -> dict[str, tuple[NDArray[np.float64],
@@ -158,7 +161,8 @@ def plant_data(design: Design, scenario: Scenario, seed: int | None = None) -> P
     }
     holds = {p: _hold_indices(n, fs, s[2]) for p, s in spec.items()}
     draws = sensor_draws(run.seed, {p: int(h[0].size) for p, h in holds.items()})
-    d = PlantData(scenario.name, run.seed, n, 1.0 / fs)
+    conv = design.output.azimuth_convention
+    d = PlantData(scenario.name, run.seed, n, 1.0 / fs, azimuth_convention=conv)
     for part, (col, div, odr, mis, gain, bias, rw, sigma, lsb, zero, lo, hi) in spec.items():
         dt = holds[part][2]
         d.chains.append(Chain(
@@ -167,8 +171,9 @@ def plant_data(design: Design, scenario: Scenario, seed: int | None = None) -> P
             float(rw * math.sqrt(dt)), float(sigma), float(lsb), int(zero), int(lo), int(hi),
             odr < fs, float(odr / fs), draws[part][0], draws[part][1],
         ))
+    # the truth azimuth in the controller's convention (as inclino simulate writes it)
     d.truth = np.column_stack([tr.accel_true_g, tr.omega_b_dps, run.field_body_ut,
-                               tr.azimuth_deg, tr.tilt_deg])
+                               compass_to_convention(tr.azimuth_deg, conv), tr.tilt_deg])
     _variables(d)
     key = repr((d.scenario, d.seed, d.n, [v["name"] for v in d.variables]))
     d.guid = "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, "inclino-plant:" + key)) + "}"
@@ -185,10 +190,15 @@ def _variables(d: PlantData) -> None:
                        "causality": "output", "variability": "discrete", "start": "0",
                        "description": f"{part} {a} raw counts as the part delivers them"})
             vr_int += 1
-    for name, unit in (("truth.azimuth_deg", "deg"), ("truth.tilt_deg", "deg")):
+    truth_text = {
+        "truth.azimuth_deg": "truth azimuth of the motion profile, "
+        + convention_text(d.azimuth_convention) + ", as the controller's azimuth outputs",
+        "truth.tilt_deg": "truth tilt of the motion profile (0 flat .. 180 upside down)",
+    }
+    for name, text in truth_text.items():
         vs.append({"name": name, "vr": vr_real, "type": "Real", "causality": "output",
-                   "variability": "discrete", "start": "0.0", "unit": unit,
-                   "description": "truth of the motion profile (compass azimuth, tilt)"})
+                   "variability": "discrete", "start": "0.0", "unit": "deg",
+                   "description": text, "depends": []})
         vr_real += 1
     for ch in d.chains:
         for name, value, text in ch.params():
@@ -199,10 +209,23 @@ def _variables(d: PlantData) -> None:
             vr_real += 1
     vs.append({"name": "sample_period_s", "vr": vr_real, "type": "Real", "causality": "local",
                "variability": "constant", "start": repr(d.sample_period_s), "unit": "s",
-               "description": "the communication step: one sample; any other is refused"})
+               "description": "one sample: a step of n sample periods runs n samples; a step "
+               "that is not a multiple of it is refused"})
     d.period_vr = vr_real
     for k, v in enumerate(vs, start=1):
         v["index"] = k
+    # raw count j of a sensor at sample 0 (Initialization Mode): the chain of
+    # models/plant/sensors.py, v_j = sum_k G_jk (M x)_k + bias_j + walk_j + noise_j,
+    # times counts_per_unit, reads all of M, row j of G, bias_j, the walk step,
+    # sigma and counts_per_unit of its own sensor
+    index = {v["name"]: v["index"] for v in vs}
+    for ch in d.chains:
+        for j, a in enumerate("xyz"):
+            deps = [f"misalignment_{r}{c}" for r in range(3) for c in range(3)]
+            deps += [f"gain_{j}{c}" for c in range(3)]
+            deps += [f"bias_{a}", "bias_rw_step", "noise_sigma", "counts_per_unit"]
+            raw = next(v for v in vs if v["name"] == f"raw.{ch.part}_{a}")
+            raw["depends"] = sorted(index[f"{ch.part}.{n}"] for n in deps)
 
 
 def _csv(arr: NDArray[np.float64], header: list[str]) -> bytes:
@@ -230,7 +253,9 @@ def build_plant(design: Design, scenario: Scenario, out_dir: Path, seed: int | N
     """``out_dir/plant_<scenario>.fmu`` (``_seed<N>`` when the seed is not the scenario's)."""
     d = plant_data(design, scenario, seed)
     name = fmu_name(scenario.name, d.seed, scenario.seed)
-    data = {"d": d, "model_identifier": MODEL_IDENTIFIER, "version": inclino.__version__}
+    data = {"d": d, "model_identifier": MODEL_IDENTIFIER, "version": inclino.__version__,
+            "max_samples_per_step": MAX_SAMPLES_PER_STEP,
+            "stop_time": repr((d.n - 1) * d.sample_period_s)}
     unpacked = out_dir / name
     write_unpacked(
         unpacked,
