@@ -280,7 +280,13 @@ def cmd_fmu(args: argparse.Namespace) -> int:
 def cmd_cosim(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from .verification.cosim import run_scenario, write_csv, write_ssp
+    from .verification.cosim import (
+        run_scenario,
+        write_csv,
+        write_raw_csv,
+        write_ssp,
+        write_start_values,
+    )
 
     d = _load_design(args.design)
     say = _progress(args.quiet)
@@ -290,11 +296,18 @@ def cmd_cosim(args: argparse.Namespace) -> int:
     res = run.result
     if args.out:
         say(f"wrote {write_csv(res, Path(args.out))} ({res.time_s.size} rows)")
-    ssp = write_ssp(fmu_dir / f"cosim_{run.plant_fmu.stem.removeprefix('plant_')}.ssp",
-                    run.plant_fmu, run.controller_fmu,
-                    float(res.time_s[1] - res.time_s[0]) if res.time_s.size > 1 else 0.0)
+    stem = f"cosim_{run.plant_fmu.stem.removeprefix('plant_')}"
+    period = float(res.time_s[1] - res.time_s[0]) if res.time_s.size > 1 else 0.0
+    ssp = write_ssp(fmu_dir / f"{stem}.ssp", run.plant_fmu, run.controller_fmu, period,
+                    res.params, float(res.time_s[-1]))
+    start = write_start_values(fmu_dir / f"{stem}_start_values.txt", res.params)
+    raw = write_raw_csv(fmu_dir / f"{stem}_raw.csv", res)
     print(f"{args.scenario}: {res.time_s.size} samples co-simulated: {run.plant_fmu.name} -> "
-          f"{run.controller_fmu.name} (FMI 2.0 Co-Simulation, fmpy); SSP: {ssp}")
+          f"{run.controller_fmu.name} (FMI 2.0 Co-Simulation, fmpy); SSP (calibration "
+          f"bound): {ssp}")
+    print(f"  the controller alone, calibrated: fmpy simulate {run.controller_fmu} "
+          f"--input-file {raw} --stop-time {float(res.time_s[-1]) + period!r} "
+          f"--start-values $(cat {start})")
     ok = True
     for what, bad in run.checks.items():
         print(f"  {what}: " + ("equal, bit for bit" if not bad else f"{len(bad)} DIFFER"))
