@@ -167,11 +167,13 @@ def test_a_different_seed_gives_different_counts(plant_fmu):
     assert not np.array_equal(a["raw.accel_x"], b["raw.accel_x"])
 
 
-def test_a_step_other_than_the_sample_period_is_refused(controller):
-    with Slave(controller) as s:
-        s.start()
-        with pytest.raises(FmuError, match=r"communicationStepSize = 0.02 s refused.*0.01"):
-            s.step(0.0, 0.02)
+def test_a_step_that_is_not_a_multiple_of_the_sample_period_is_refused(controller):
+    for h in (0.015, 0.005, 0.0, -0.01):
+        with Slave(controller) as s:
+            s.start()
+            with pytest.raises(FmuError, match=rf"communicationStepSize = {'%.17g' % h} s refused.*"
+                               r"sample period 0.01 s.*n sample periods"):
+                s.step(0.0, h)
     with Slave(controller) as s:
         s.start()
         s.step(0.0, 0.01)
@@ -208,7 +210,9 @@ def test_parameters_take_the_nearest_raw_value_ties_to_even(controller, l2):
             values[6:9] = [32768] * 3
             IntPort(s, list(RAW_CHANNELS)).set(values)
             s.step(0.0, 0.01)
-            assert RealPort(s, ["accel_calibrate.scale_x"]).get() == [scale_x]
+            # the value in effect: the raw value the rounding chose, times the LSB
+            assert RealPort(s, ["accel_calibrate.scale_x"]).get() == [
+                round(scale_x / lsb) * lsb if scale_x < 2.0 else 65535 * lsb]
             return RealPort(s, ["accel_calibrate.ax_cal_cnt"]).get()[0]
 
     one = round(1.0 / lsb)
@@ -322,10 +326,256 @@ def test_fmi3_controller_equals_l2_with_binary_angles_in_their_own_types(design,
     assert log == []
 
 
-def test_fmi3_controller_refuses_another_step(controller3):
+def test_fmi3_controller_refuses_a_step_that_is_not_a_multiple(controller3):
     from inclino.verification.fmu_controller3 import run_controller3
 
     raw = {c: np.zeros(2, dtype=np.int64) for c in RAW_CHANNELS}
-    with pytest.raises(FmuError, match="refused"):
-        # a 50 Hz step on the 100 Hz controller: through fmpy's FMU3Slave with h = 0.02
-        run_controller3(controller3, raw, {}, step_s=0.02)
+    with pytest.raises(FmuError, match=r"communicationStepSize = 0.01499+ s refused"):
+        # one and a half samples of the 100 Hz controller, through fmpy's FMU3Slave
+        run_controller3(controller3, raw, {}, step_s=0.015)
+
+
+# --- issue 13, section 4: the FMU defects found with fmpy, libcosimpy and fmutool ---
+
+NAN, INF = float("nan"), float("inf")
+BAD_TIMES = [(NAN, 0.01), (0.0, NAN), (INF, 0.01), (0.0, INF), (0.0, -INF)]
+
+
+class Fmu3:
+    """The FMI 3.0 controller through fmpy's FMU3Slave, its log kept (a context manager)."""
+
+    def __init__(self, path):
+        from fmpy import extract, read_model_description
+        from fmpy.fmi3 import FMU3Slave
+
+        self.md = read_model_description(str(path))
+        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
+        self.log = []
+        self._unzip = extract(str(path))
+        self.fmu = FMU3Slave(guid=self.md.guid, unzipDirectory=self._unzip,
+                             modelIdentifier=self.md.coSimulation.modelIdentifier,
+                             instanceName="controller3")
+
+        def logger(_env, status, category, msg):
+            self.log.append((int(status), category.decode(), msg.decode()))
+
+        self.fmu.instantiate(logMessage=logger)
+        self.fmu.enterInitializationMode(startTime=0.0)
+
+    def start(self):
+        self.fmu.exitInitializationMode()
+        return self
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.fmu.terminate()
+        self.fmu.freeInstance()
+        shutil.rmtree(self._unzip, ignore_errors=True)
+
+
+def _fmi3_status(fmu3, fn, *args):
+    """The fmi3Status of a raw call (fmpy raises above fmi3Warning)."""
+    from fmpy.fmi1 import FMICallException
+
+    try:
+        getattr(fmu3.fmu, fn)(*args)
+    except FMICallException as exc:
+        return str(exc)
+    return "ok"
+
+
+@pytest.mark.parametrize(("t", "h"), BAD_TIMES)
+def test_a_nan_or_infinite_time_or_step_is_refused_with_a_reason_fmi2(controller, plant_fmu,
+                                                                        t, h):
+    for fmu in (controller, plant_fmu("smoke")):
+        with Slave(fmu) as s:
+            s.start()
+            what = "the time" if t != t or abs(t) == INF else "the step"
+            with pytest.raises(FmuError, match=f"refused: {what} is not a finite number"):
+                s.step(t, h)
+            s.step(0.0, 0.01)  # nothing advanced: the first sample is still next
+
+
+@pytest.mark.parametrize(("t", "h"), BAD_TIMES)
+def test_a_nan_or_infinite_time_or_step_is_refused_with_a_reason_fmi3(controller3, t, h):
+    with Fmu3(controller3) as f:
+        f.start()
+        assert "error" in _fmi3_status(f, "doStep", t, h)
+        assert f.log[-1][:2] == (3, "logStatusError")
+        assert "is not a finite number" in f.log[-1][2]
+        f.fmu.doStep(0.0, 0.01)  # nothing advanced
+
+
+def _held(raw, n):
+    """Each input held for n samples from every n-th sample (what a step of n periods sees)."""
+    return {k: np.repeat(v[::n], n)[: len(v)] for k, v in raw.items()}
+
+
+def test_a_step_of_n_sample_periods_runs_n_samples(design, controller, controller3, l2):
+    from inclino.verification.fmu_controller3 import run_controller3
+
+    irs, step_for = l2
+    plant = run_plant(load_scenario("smoke"), design)
+    chain = run_chain(design, irs, plant, step_for=step_for)
+    params = cosim.physical_params(irs, {k: r.params for k, r in _per_sample(design, chain).items()})
+    n, h = 4, 0.04
+    raw = {k: v[:100] for k, v in cosim.raw_inputs(plant).items()}  # 100 samples, 25 steps
+    # expected: one sample per step (equal to L2, tested above) on the inputs held
+    # for four samples; a step of four periods shows every fourth of those outputs
+    held = {k: np.repeat(v[::n], n) for k, v in raw.items()}
+    want = {k: v[n - 1 :: n] for k, v in cosim.run_controller(controller, held, params).items()}
+    assert not np.array_equal(want["attitude.tilt_deg"],
+                              cosim.run_controller(controller, raw, params)[
+                                  "attitude.tilt_deg"][n - 1 :: n])  # holding shows
+    with Slave(controller) as s:
+        s.start(params)
+        inp = IntPort(s, list(RAW_CHANNELS))
+        reals, ints = cosim.output_names(s)
+        rout, iout = RealPort(s, reals), IntPort(s, ints)
+        got = {k: [] for k in reals + ints}
+        for m in range(100 // n):
+            inp.set([int(raw[c][m * n]) for c in RAW_CHANNELS])
+            s.step(m * h, h)
+            for k, v in zip(reals + ints, rout.get() + iout.get(), strict=True):
+                got[k].append(v)
+    assert cosim.first_mismatch({k: np.asarray(v) for k, v in got.items()}, want) == []
+    # FMI 3.0: the same, through fmpy's FMU3Slave with h = four sample periods
+    got3, log = run_controller3(controller3, {k: v[::n] for k, v in raw.items()}, params,
+                                step_s=h)
+    assert log == []
+    assert cosim.first_mismatch({k: got3[k] for k in reals}, {k: want[k] for k in reals}) == []
+
+
+def test_the_plant_steps_n_samples_and_refuses_a_step_past_its_end(design, plant_fmu):
+    ref = cosim.raw_inputs(run_plant(load_scenario("smoke"), design))
+    with Slave(plant_fmu("smoke")) as s:
+        s.start()
+        port = IntPort(s, list(RAW_CHANNELS))
+        s.step(0.0, 0.07)  # seven samples in one step: sample 7
+        assert port.get() == [int(ref[c][7]) for c in RAW_CHANNELS]
+        with pytest.raises(FmuError, match=r"300 samples .* a step of 293 samples from "
+                           r"sample 7 goes past its end"):
+            s.step(0.07, 2.93)
+        s.step(0.07, 2.92)  # to the last sample, 299
+        assert port.get() == [int(ref[c][299]) for c in RAW_CHANNELS]
+
+
+@pytest.mark.parametrize("bad", [NAN, INF, -INF])
+def test_a_nan_or_infinite_plant_parameter_is_refused_and_the_value_kept(plant_fmu, bad):
+    with Slave(plant_fmu("smoke")) as s:
+        start = float(s.vars["accel.bias_x"].start)
+        with pytest.raises(FmuError, match=r"accel\.bias_x = -?(nan|inf) refused: not a "
+                           "finite number"):
+            s.start({"accel.bias_x": bad})
+        assert RealPort(s, ["accel.bias_x"]).get() == [start]
+
+
+def test_finite_plant_parameters_that_overflow_to_nan_are_refused_by_sensor(plant_fmu):
+    # 1e308 * 1e308 = inf; inf - inf = NaN: no parameter is NaN, the sensor value is
+    with Slave(plant_fmu("smoke")) as s:
+        s.call("fmi2SetupExperiment", s.fmu.setupExperiment, None, 0.0)
+        s.call("fmi2SetReal", s.fmu.setReal,
+               s.vrs(["accel.gain_00", "accel.gain_01", *(f"accel.misalignment_{i}{j}"
+                                                          for i in (0, 1) for j in range(3))]),
+               [1e308, -1e308, *[1e308] * 6])
+        s.call("fmi2EnterInitializationMode", s.fmu.enterInitializationMode)
+        from fmpy.fmi1 import FMICallException
+
+        with pytest.raises(FMICallException, match="fmi2GetInteger failed with status 3"):
+            IntPort(s, list(RAW_CHANNELS)).get()
+        assert "accel x at sample 0: the sensor value is not a number" in s.log_text()
+        with pytest.raises(FmuError, match="accel x at sample 0: the sensor value is not a"):
+            s.call("fmi2ExitInitializationMode", s.fmu.exitInitializationMode)
+
+
+def test_rounding_has_no_undefined_behaviour_for_any_double(tmp_path):
+    # templates/fmu/round_even.c.j2 alone under UBSan, float-cast-overflow included
+    # (not part of -fsanitize=undefined): NaN, infinities, huge and tie values
+    from inclino.verification.fmu_build import render
+
+    src = tmp_path / "t.c"
+    src.write_text(
+        "#include <stdint.h>\n#include <stdio.h>\n#include <math.h>\n"
+        + render("round_even.c.j2", {}) +
+        "int main(void) {\n"
+        "    const double x[] = {NAN, -NAN, INFINITY, -INFINITY, 1e300, -1e300, 2.5, -2.5,\n"
+        "                        3.5, 0.49999999999999994, -32768.5, 32767.5};\n"
+        "    size_t i;\n"
+        "    for (i = 0; i < sizeof x / sizeof x[0]; i++) {\n"
+        "        printf(\"%lld\\n\", (long long)round_even_clamped(x[i], -32768.0, 32767.0));\n"
+        "    }\n"
+        "    return 0;\n}\n", encoding="utf-8")
+    exe = tmp_path / "t"
+    cc = subprocess.run(["gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-O1",
+                         "-fsanitize=undefined,float-cast-overflow",
+                         "-fno-sanitize-recover=all", str(src), "-o", str(exe)],
+                        capture_output=True, text=True, check=False)
+    assert cc.returncode == 0, cc.stderr
+    run = subprocess.run([str(exe)], capture_output=True, text=True, check=False)
+    assert run.returncode == 0 and run.stderr == "", run.stderr
+    # NaN -> 0 (every caller refuses NaN before); saturated; ties to even
+    assert run.stdout.split() == ["0", "0", "32767", "-32768", "32767", "-32768", "2", "-2",
+                                  "4", "0", "-32768", "32767"]
+
+
+def test_plant_outputs_are_sample_0_in_initialization_mode(design, plant_fmu):
+    sc = load_scenario("smoke")
+    other = dataclasses.replace(
+        sc, imu=dataclasses.replace(sc.imu, accel_bias_g=(0.0123, *sc.imu.accel_bias_g[1:])),
+        mmc=dataclasses.replace(sc.mmc, hard_iron_g=(sc.mmc.hard_iron_g[0], -0.2,
+                                                     sc.mmc.hard_iron_g[2])))
+    ref, ref_other = (cosim.raw_inputs(run_plant(x, design)) for x in (sc, other))
+    with Slave(plant_fmu("smoke")) as s:
+        s.call("fmi2SetupExperiment", s.fmu.setupExperiment, None, 0.0)
+        s.call("fmi2EnterInitializationMode", s.fmu.enterInitializationMode)
+        raw = IntPort(s, list(RAW_CHANNELS))
+        truth = RealPort(s, ["truth.azimuth_deg", "truth.tilt_deg"])
+        assert raw.get() == [int(ref[c][0]) for c in RAW_CHANNELS]
+        # parameters set in Initialization Mode show at once
+        s.call("fmi2SetReal", s.fmu.setReal, s.vrs(["accel.bias_x", "mmc.bias_y"]),
+               [0.0123, -0.2])
+        init = raw.get()
+        assert init == [int(ref_other[c][0]) for c in RAW_CHANNELS]
+        assert init != [int(ref[c][0]) for c in RAW_CHANNELS]
+        t0 = truth.get()
+        s.call("fmi2ExitInitializationMode", s.fmu.exitInitializationMode)
+        assert raw.get() == init and truth.get() == t0  # the same sample 0 in step mode
+        s.step(0.0, 0.01)
+        assert raw.get() == [int(ref_other[c][1]) for c in RAW_CHANNELS]
+
+
+def test_plant_initial_unknowns_name_the_parameters_they_depend_on(plant_fmu):
+    # the declared dependencies hold every parameter whose change moves the output in
+    # Initialization Mode (measured by changing each parameter in turn), and a raw
+    # count never depends on another sensor's parameters nor the truth on any
+    from fmpy import read_model_description
+
+    path = plant_fmu("smoke")
+    md = read_model_description(str(path))
+    declared = {u.variable.name: {d.name for d in (u.dependencies or [])}
+                for u in md.initialUnknowns}
+    params = [v for v in md.modelVariables if v.causality == "parameter"]
+    outs = [*RAW_CHANNELS, "truth.azimuth_deg", "truth.tilt_deg"]
+    assert set(declared) == set(outs)
+    assert declared["truth.azimuth_deg"] == set() == declared["truth.tilt_deg"]
+    moved = {o: set() for o in outs}
+    with Slave(path) as s:
+        s.call("fmi2SetupExperiment", s.fmu.setupExperiment, None, 0.0)
+        s.call("fmi2EnterInitializationMode", s.fmu.enterInitializationMode)
+        raw, truth = IntPort(s, list(RAW_CHANNELS)), RealPort(s, outs[12:])
+        base = raw.get() + truth.get()
+        for p in params:
+            x = float(p.start)
+            for trial in (x + 0.5 + 2.0 * abs(x), -x - 0.5):
+                s.call("fmi2SetReal", s.fmu.setReal, [p.valueReference], [trial])
+                for o, b, v in zip(outs, base, raw.get() + truth.get(), strict=True):
+                    if v != b:
+                        moved[o].add(p.name)
+            s.call("fmi2SetReal", s.fmu.setReal, [p.valueReference], [x])
+    for o in outs:
+        assert moved[o] <= declared[o], o
+        part = o.removeprefix("raw.").split("_")[0]
+        assert all(n.startswith(part + ".") for n in declared[o]), o
+    assert moved["raw.accel_z"] >= {"accel.counts_per_unit", "accel.bias_z", "accel.gain_22"}
