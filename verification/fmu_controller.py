@@ -307,7 +307,7 @@ def controller_data(design: Design, manifest: dict[str, Any]) -> ControllerData:
                              "field": s["name"], "ctype": ctype, "scale": c_double(scale),
                              "lo": c_double(float(lo)), "hi": c_double(float(hi)),
                              "min": c_double(lo * scale), "max": c_double(hi * scale),
-                             "format": f"{s['format']['text']} ({ctype})",
+                             "format": s["format"]["text"],
                              "start": c_double(start), "name": name})
             vr_real += 1
 

@@ -7,7 +7,9 @@ Short scenarios only (make test); every scenario: ``make fmu-verify``.
 from __future__ import annotations
 
 import csv
+import ctypes
 import dataclasses
+import re
 import shutil
 import subprocess
 import sys
@@ -579,3 +581,83 @@ def test_plant_initial_unknowns_name_the_parameters_they_depend_on(plant_fmu):
         part = o.removeprefix("raw.").split("_")[0]
         assert all(n.startswith(part + ".") for n in declared[o]), o
     assert moved["raw.accel_z"] >= {"accel.counts_per_unit", "accel.bias_z", "accel.gain_22"}
+
+
+def test_a_controller_parameter_outside_its_format_warns_and_reads_back_in_effect(controller):
+    lsb = 2.0**-15  # accel_calibrate.scale_x: uQ1.15 in a uint16_t
+    with Slave(controller) as s:
+        md_max = float(s.vars["accel_calibrate.scale_x"].max)
+        assert md_max == 65535 * lsb
+        vr = s.vrs(["accel_calibrate.scale_x"])
+        for v, effect in ((5.0, md_max), (INF, md_max), (-1.0, 0.0), (1.0 + 1.4 * lsb,
+                                                                        1.0 + lsb)):
+            s.messages.clear()
+            st = s.fmu.fmi2SetReal(s.fmu.component, (ctypes.c_uint * 1)(*vr), 1,
+                                   (ctypes.c_double * 1)(v))
+            assert RealPort(s, ["accel_calibrate.scale_x"]).get() == [effect]
+            if v == 1.0 + 1.4 * lsb:  # inside the range: rounded, no warning
+                assert st == 0 and s.messages == []
+                continue
+            assert st == 1  # fmi2Warning
+            assert len(s.messages) == 1
+            assert re.match(rf"\[WARNING\] fmi2SetReal: accel_calibrate\.scale_x = "
+                            r"-?(5|1|inf) is outside the range of its format uint16_t "
+                            rf"uQ1\.15, 0 \.\. {md_max!r}: saturated, the value in effect is "
+                            rf"{'%.17g' % effect}$", s.messages[0]), s.messages[0]
+        # several values in one call: all set, the call warns once per saturated value
+        s.messages.clear()
+        names = ["accel_calibrate.scale_x", "accel_calibrate.scale_y"]
+        st = s.fmu.fmi2SetReal(s.fmu.component, (ctypes.c_uint * 2)(*s.vrs(names)), 2,
+                               (ctypes.c_double * 2)(9.0, 0.5))
+        assert st == 1 and len(s.messages) == 1
+        assert RealPort(s, names).get() == [md_max, 0.5]
+
+
+def test_fmi3_controller_parameter_outside_its_format_warns_and_reads_back(controller3):
+    with Fmu3(controller3) as f:
+        vr = f.vr["accel_calibrate.scale_x"]
+        f.fmu.setFloat64([vr], [5.0])
+        assert f.fmu.getFloat64([vr]) == [65535 * 2.0**-15]
+        assert f.log[-1][:2] == (1, "logStatusWarning")
+        assert "accel_calibrate.scale_x = 5 is outside the range" in f.log[-1][2]
+        assert _fmi3_status(f, "setFloat64", [vr], [NAN]).endswith("(error).")
+        assert f.fmu.getFloat64([vr]) == [65535 * 2.0**-15]  # NaN refused, value kept
+
+
+def _debug_logging(s, on, cats):
+    arr = (ctypes.c_char_p * max(1, len(cats)))(*[c.encode() if c else None for c in cats])
+    return s.fmu.fmi2SetDebugLogging(s.fmu.component, int(on), len(cats), arr)
+
+
+def test_log_categories_are_validated_and_switch_what_is_logged(controller):
+    from fmpy.fmi1 import FMICallException
+
+    with Slave(controller) as s:
+        assert {c.name for c in s.md.logCategories} == {"logStatusWarning", "logStatusError"}
+        for bad in (["logStatusWarning", "logAll"], [None]):
+            s.messages.clear()
+            with pytest.raises(FMICallException, match="status 3"):
+                _debug_logging(s, True, bad)
+            assert len(s.messages) == 1 and "is not a log category of this FMU" in s.messages[0]
+        vr = (ctypes.c_uint * 1)(*s.vrs(["accel_calibrate.scale_x"]))
+        assert _debug_logging(s, False, ["logStatusWarning"]) == 0
+        s.messages.clear()
+        assert s.fmu.fmi2SetReal(s.fmu.component, vr, 1, (ctypes.c_double * 1)(5.0)) == 1
+        assert s.messages == []  # the warning's category is off; the status still says it
+        with pytest.raises(FmuError, match="NaN refused"):  # errors still logged
+            s.call("fmi2SetReal", s.fmu.setReal, list(vr), [NAN])
+        assert _debug_logging(s, True, []) == 0  # no category named: all of them
+        s.messages.clear()
+        s.fmu.fmi2SetReal(s.fmu.component, vr, 1, (ctypes.c_double * 1)(5.0))
+        assert len(s.messages) == 1 and s.messages[0].startswith("[WARNING]")
+
+
+def test_fmi3_log_categories_are_validated(controller3):
+    with Fmu3(controller3) as f:
+        assert "error" in _fmi3_status(f, "setDebugLogging", True, ["logBogus"])
+        assert "logBogus" in f.log[-1][2] and "not a log category" in f.log[-1][2]
+        f.fmu.setDebugLogging(False, ["logStatusError"])
+        n = len(f.log)
+        assert "error" in _fmi3_status(f, "setFloat64", [f.vr["accel_calibrate.scale_x"]],
+                                       [NAN])
+        assert len(f.log) == n  # switched off: the status alone says it
