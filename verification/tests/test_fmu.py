@@ -275,21 +275,29 @@ def _default_chain_outputs(design, irs, plant, step_for):
     return cosim.expected_outputs(_per_sample(design, chain), irs)
 
 
-def test_cosim_command_writes_the_run_and_both_checks_pass(tmp_path):
-    out = tmp_path / "run.csv"
+@pytest.fixture(scope="module")
+def cosim_smoke(tmp_path_factory):
+    """``inclino cosim smoke``: its output folder and stdout."""
+    tmp = tmp_path_factory.mktemp("cosim")
+    out = tmp / "run.csv"
     proc = subprocess.run(
         [sys.executable, "-m", "inclino", "cosim", "smoke", "--out", str(out), "--fmu-dir",
-         str(tmp_path / "fmu"), "--quiet"],
+         str(tmp / "fmu"), "--quiet"],
         capture_output=True, text=True, check=False)
     assert proc.returncode == 0, proc.stdout + proc.stderr
-    assert "plant FMU = inclino simulate (raw counts): equal, bit for bit" in proc.stdout
-    assert "controller FMU = L2 (every output): equal, bit for bit" in proc.stdout
-    rows = list(csv.DictReader(out.open()))
+    return tmp, proc.stdout
+
+
+def test_cosim_command_writes_the_run_and_both_checks_pass(cosim_smoke):
+    tmp, stdout = cosim_smoke
+    assert "plant FMU = inclino simulate (raw counts): equal, bit for bit" in stdout
+    assert "controller FMU = L2 (every output): equal, bit for bit" in stdout
+    rows = list(csv.DictReader((tmp / "run.csv").open()))
     assert len(rows) == 300
     assert "controller.comp_filter.azimuth_deg" in rows[0]
     from fmpy.ssp.ssd import read_ssd
 
-    ssd = read_ssd(str(tmp_path / "fmu" / "cosim_smoke.ssp"))  # fmpy checks the SSP schema
+    ssd = read_ssd(str(tmp / "fmu" / "cosim_smoke.ssp"))  # fmpy checks the SSP schema
     assert len(ssd.system.connections) == 12
 
 
@@ -661,3 +669,181 @@ def test_fmi3_log_categories_are_validated(controller3):
         assert "error" in _fmi3_status(f, "setFloat64", [f.vr["accel_calibrate.scale_x"]],
                                        [NAN])
         assert len(f.log) == n  # switched off: the status alone says it
+
+
+def _exported(lib):
+    """The names a shared library exports (defined, dynamic)."""
+    out = subprocess.run(["nm", "-D", "--defined-only", str(lib)], capture_output=True,
+                         text=True, check=True).stdout
+    return {line.split()[-1] for line in out.splitlines() if line.strip()}
+
+
+def test_the_fmu_binaries_export_the_fmi_functions_only(controller, controller3, plant_fmu):
+    import zipfile
+
+    for fmu, prefix in ((controller, "fmi2"), (controller3, "fmi3"), (plant_fmu("smoke"),
+                                                                       "fmi2")):
+        with zipfile.ZipFile(fmu) as zf:
+            so = next(n for n in zf.namelist() if n.endswith(".so"))
+            lib = fmu.parent / f"{fmu.stem}_exported.so"
+            lib.write_bytes(zf.read(so))
+        names = _exported(lib)
+        assert names and all(n.startswith(prefix) for n in names), sorted(names)[:10]
+        assert f"{prefix}DoStep" in names
+
+
+def test_fmi2_and_fmi3_controllers_link_into_one_library(controller, controller3, tmp_path):
+    # each controller's sources compiled as an importer would (no visibility flag, the
+    # FMU's own sources and fmpy's FMI headers), both objects in one shared library:
+    # no duplicate symbol, and it exports the fmi2* and fmi3* functions only
+    import fmpy
+
+    headers = Path(fmpy.__file__).parent / "c-code"
+    objs = []
+    for fmu, src in ((controller, "inclino_fmu_controller.c"),
+                     (controller3, "inclino_fmu_controller3.c")):
+        sources = fmu.parent / fmu.stem / "sources"
+        obj = tmp_path / (src[:-2] + ".o")
+        cc = subprocess.run(["gcc", "-std=c99", "-c", "-fPIC", "-O1", "-I", str(headers),
+                             str(sources / src), "-o", str(obj)],
+                            capture_output=True, text=True, check=False)
+        assert cc.returncode == 0, cc.stderr
+        objs.append(str(obj))
+    lib = tmp_path / "both_controllers.so"
+    ld = subprocess.run(["gcc", "-shared", *objs, "-o", str(lib)], capture_output=True,
+                        text=True, check=False)
+    assert ld.returncode == 0, ld.stderr
+    names = _exported(lib)
+    assert {"fmi2DoStep", "fmi3DoStep", "fmi2Instantiate", "fmi3InstantiateCoSimulation"} <= names
+    assert all(n.startswith(("fmi2", "fmi3")) for n in names), sorted(names)[:10]
+    both = ctypes.CDLL(str(lib))
+    both.fmi2GetVersion.restype = both.fmi3GetVersion.restype = ctypes.c_char_p
+    assert (both.fmi2GetVersion(), both.fmi3GetVersion()) == (b"2.0", b"3.0")
+
+
+def test_every_fmu_has_a_default_experiment_with_a_stop_time(controller, controller3,
+                                                             plant_fmu, tmp_path):
+    from fmpy import read_model_description
+
+    for fmu in (controller, controller3, plant_fmu("smoke")):
+        ex = read_model_description(str(fmu)).defaultExperiment
+        assert ex.stopTime is not None and float(ex.stepSize) == 0.01, fmu.name
+    assert float(read_model_description(str(plant_fmu("smoke"))).defaultExperiment.stopTime
+                 ) == pytest.approx(2.99)  # the run's last sample
+    # fmpy simulate with nothing given runs the controller to that stop time
+    out = tmp_path / "default.csv"
+    proc = subprocess.run([*_fmpy(), "simulate", str(controller), "--output-file", str(out),
+                           "--output-variables", "attitude.tilt_deg"],
+                          capture_output=True, text=True, check=False)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    rows = list(csv.DictReader(out.open()))
+    stop = float(read_model_description(str(controller)).defaultExperiment.stopTime)
+    assert float(rows[-1]["time"]) == pytest.approx(stop)
+
+
+def _fmpy():
+    script = Path(sys.executable).parent / "fmpy"  # the fmpy command of this environment
+    return [str(script)] if script.is_file() else [sys.executable, "-m", "fmpy"]
+
+
+def test_fmutool_check_finds_no_conformity_or_semantic_error(controller, controller3,
+                                                              plant_fmu):
+    script = Path(sys.executable).parent / "fmutool"  # fmu-manipulation-toolbox
+    for fmu, version in ((controller, "2.0"), (controller3, "3.0"), (plant_fmu("smoke"), "2.0")):
+        proc = subprocess.run([str(script), "-input", str(fmu), "-check"], capture_output=True,
+                              text=True, check=False)
+        text = proc.stdout + proc.stderr
+        assert proc.returncode == 0, text
+        assert f"This FMU seems to be compliant with FMI-{version}." in text, text
+        assert f"No semantic error against the FMI-{version[0]} standard." in text, text
+        assert "ERROR" not in text, text
+
+
+def test_the_ssp_carries_the_calibration_and_libcosim_runs_it_calibrated(cosim_smoke,
+                                                                          design, l2):
+    # the SSP's parameter binding (resources/calibration.ssv) holds the calibration of
+    # the run (the calibration chain on the plant's counts); libcosim, an independent
+    # SSP importer, runs the package and its controller outputs equal inclino cosim's
+    import zipfile
+
+    from fmpy.ssp.ssd import read_ssd
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimObserver import CosimObserver
+
+    tmp, _ = cosim_smoke
+    ssp = tmp / "fmu" / "cosim_smoke.ssp"
+    ssd = read_ssd(str(ssp))  # validates the .ssd and the bound .ssv against their schemas
+    ctrl = next(c for c in ssd.system.elements if c.name == "controller")
+    assert [b.source for b in ctrl.parameterBindings] == ["resources/calibration.ssv"]
+    bound = {p.name: float(p.value) for p in ctrl.parameterBindings[0].parameterValues[0]
+             .parameters}
+    irs, step_for = l2
+    plant = run_plant(load_scenario("smoke"), design)
+    want = cosim.physical_params(irs, cosim.calibration(design, irs, plant, step_for))
+    assert bound == want
+    with Slave(tmp / "fmu" / "controller.fmu") as s:
+        defaults = {k: float(s.vars[k].start) for k in want}
+    assert bound != defaults
+    with zipfile.ZipFile(ssp) as zf:
+        assert "resources/calibration.ssv" in zf.namelist()
+    rows = list(csv.DictReader((tmp / "run.csv").open()))
+    ex = CosimExecution.from_ssp_file(str(ssp), step_size=10_000_000)  # 0.01 s in ns
+    obs = CosimObserver.create_last_value()
+    ex.add_observer(obs)
+    c = ex.slave_index_from_instance_name("controller")
+    refs = {v.name.decode(): v.reference for v in ex.slave_variables(c)}
+    names = ["comp_filter.azimuth_deg", "attitude.tilt_deg", "mmc_calibrate_matrix.c_x_cnt"]
+    got = []
+    for _ in range(len(rows) - 1):  # the plant has no sample after its last
+        ex.step()
+        got.append(obs.last_real_values(c, [refs[n] for n in names]))
+    got_arr = np.asarray(got)
+    for j, n in enumerate(names[:2]):
+        assert np.array_equal(got_arr[:, j],
+                              [float(r[f"controller.{n}"]) for r in rows[:-1]]), n
+    assert set(got_arr[:, 2]) == {want["mmc_calibrate_matrix.c_x_cnt"]}
+
+
+def test_fmpy_simulate_with_the_start_values_file_runs_the_controller_calibrated(cosim_smoke):
+    tmp, stdout = cosim_smoke
+    start = tmp / "fmu" / "cosim_smoke_start_values.txt"
+    raw = tmp / "fmu" / "cosim_smoke_raw.csv"
+    assert f"--start-values $(cat {start})" in stdout
+    pairs = start.read_text(encoding="utf-8").split()
+    out = tmp / "alone.csv"
+    names = ["comp_filter.azimuth_deg", "tilt_heading.azimuth_deg", "attitude.tilt_deg"]
+    proc = subprocess.run([*_fmpy(), "simulate", str(tmp / "fmu" / "controller.fmu"),
+                           "--input-file", str(raw), "--stop-time", "3.0", "--start-values",
+                           *pairs, "--output-file", str(out), "--output-variables", *names],
+                          capture_output=True, text=True, check=False)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    alone = list(csv.DictReader(out.open()))
+    rows = list(csv.DictReader((tmp / "run.csv").open()))
+    assert len(alone) == len(rows) + 1  # t_0 before any step .. t_300
+    for n in names:  # the result at t_(k+1) is sample k's, as in the co-simulation
+        assert [float(r[n]) for r in alone[1:]] == [float(r[f"controller.{n}"])
+                                                   for r in rows], n
+
+
+def test_plant_truth_and_controller_azimuths_share_one_convention(design, cosim_smoke,
+                                                                   plant_fmu):
+    # the plant's truth azimuth is what inclino simulate writes as truth (the
+    # configured convention, design.toml [output]), the controller's azimuths follow
+    # it on the still segments, and both model descriptions name the convention
+    from inclino.models.simulate import columns, simulate
+
+    tmp, _ = cosim_smoke
+    rows = list(csv.DictReader((tmp / "run.csv").open()))
+    truth = np.array([float(r["plant.truth.azimuth_deg"]) for r in rows])
+    sim = columns(simulate("smoke", design))
+    assert np.array_equal(truth, sim["truth_azimuth_deg"])
+    still = np.array([p == "still" or p == "after_turn" for p in sim["phase"]])
+    for out in ("mmc_azimuth.azimuth_deg", "tilt_heading.azimuth_deg"):
+        az = np.array([float(r[f"controller.{out}"]) for r in rows])
+        err = (az - truth + 180.0) % 360.0 - 180.0
+        assert np.abs(err[still]).max() < 5.0, out
+    conv = design.output.azimuth_convention
+    with Slave(plant_fmu("smoke")) as p, Slave(tmp / "fmu" / "controller.fmu") as c:
+        assert f"{conv} convention" in p.vars["truth.azimuth_deg"].description
+        for v in ("comp_filter.azimuth_deg", "mmc_azimuth.azimuth_deg"):
+            assert f"{conv} convention" in c.vars[v].description
