@@ -173,7 +173,7 @@ def test_a_step_that_is_not_a_multiple_of_the_sample_period_is_refused(controlle
     for h in (0.015, 0.005, 0.0, -0.01):
         with Slave(controller) as s:
             s.start()
-            with pytest.raises(FmuError, match=rf"communicationStepSize = {'%.17g' % h} s refused.*"
+            with pytest.raises(FmuError, match=rf"communicationStepSize = {h:.17g} s refused.*"
                                r"sample period 0.01 s.*n sample periods"):
                 s.step(0.0, h)
     with Slave(controller) as s:
@@ -429,7 +429,8 @@ def test_a_step_of_n_sample_periods_runs_n_samples(design, controller, controlle
     irs, step_for = l2
     plant = run_plant(load_scenario("smoke"), design)
     chain = run_chain(design, irs, plant, step_for=step_for)
-    params = cosim.physical_params(irs, {k: r.params for k, r in _per_sample(design, chain).items()})
+    runs = _per_sample(design, chain)
+    params = cosim.physical_params(irs, {k: r.params for k, r in runs.items()})
     n, h = 4, 0.04
     raw = {k: v[:100] for k, v in cosim.raw_inputs(plant).items()}  # 100 samples, 25 steps
     # expected: one sample per step (equal to L2, tested above) on the inputs held
@@ -611,7 +612,7 @@ def test_a_controller_parameter_outside_its_format_warns_and_reads_back_in_effec
             assert re.match(rf"\[WARNING\] fmi2SetReal: accel_calibrate\.scale_x = "
                             r"-?(5|1|inf) is outside the range of its format uint16_t "
                             rf"uQ1\.15, 0 \.\. {md_max!r}: saturated, the value in effect is "
-                            rf"{'%.17g' % effect}$", s.messages[0]), s.messages[0]
+                            rf"{effect:.17g}$", s.messages[0]), s.messages[0]
         # several values in one call: all set, the call warns once per saturated value
         s.messages.clear()
         names = ["accel_calibrate.scale_x", "accel_calibrate.scale_y"]
