@@ -7,7 +7,7 @@ from another instance's first output). Nothing in the wrapper is written by
 hand: ``templates/fmu/controller.c.j2`` and ``controller_md.xml.j2`` render it
 from :func:`controller_data`.
 
-One ``fmi2DoStep`` is one sample of the device's per-sample chain, the same
+Each sample period runs one sample of the device's per-sample chain, the same
 chain :func:`inclino.verification.levels.run_chain` runs at L2: every instance of
 phase ``"sample"`` in data-flow order, each input wired as in models/system.py.
 The step reads the raw counts set before it and its outputs (visible after it)

@@ -226,7 +226,8 @@ def test_parameters_take_the_nearest_raw_value_ties_to_even(controller, l2):
 
 
 def test_a_nan_parameter_is_refused_by_name(controller):
-    with Slave(controller) as s, pytest.raises(FmuError, match=r"accel_calibrate\.scale_x: NaN"):
+    with Slave(controller) as s, pytest.raises(FmuError,
+                                               match=r"accel_calibrate\.scale_x = NaN refused"):
         s.start({"accel_calibrate.scale_x": float("nan")})
 
 
