@@ -355,7 +355,7 @@ BAD_TIMES = [(NAN, 0.01), (0.0, NAN), (INF, 0.01), (0.0, INF), (0.0, -INF)]
 class Fmu3:
     """The FMI 3.0 controller through fmpy's FMU3Slave, its log kept (a context manager)."""
 
-    def __init__(self, path):
+    def __init__(self, path, start=True):
         from fmpy import extract, read_model_description
         from fmpy.fmi3 import FMU3Slave
 
@@ -371,7 +371,8 @@ class Fmu3:
             self.log.append((int(status), category.decode(), msg.decode()))
 
         self.fmu.instantiate(logMessage=logger)
-        self.fmu.enterInitializationMode(startTime=0.0)
+        if start:
+            self.fmu.enterInitializationMode(startTime=0.0)
 
     def start(self):
         self.fmu.exitInitializationMode()
@@ -419,9 +420,18 @@ def test_a_nan_or_infinite_time_or_step_is_refused_with_a_reason_fmi3(controller
         f.fmu.doStep(0.0, 0.01)  # nothing advanced
 
 
-def _held(raw, n):
-    """Each input held for n samples from every n-th sample (what a step of n periods sees)."""
-    return {k: np.repeat(v[::n], n)[: len(v)] for k, v in raw.items()}
+@pytest.mark.parametrize("t0", [NAN, INF])
+def test_a_nan_or_infinite_start_time_is_refused(controller, controller3, plant_fmu, t0):
+    from fmpy.fmi1 import FMICallException
+
+    for fmu in (controller, plant_fmu("smoke")):
+        with Slave(fmu) as s, pytest.raises(FmuError, match="startTime refused: not a finite"):
+            s.start(t0=t0)
+    with Fmu3(controller3, start=False) as f:
+        with pytest.raises(FMICallException):
+            f.fmu.enterInitializationMode(startTime=t0)
+        assert "startTime refused: not a finite number" in f.log[-1][2]
+        f.fmu.enterInitializationMode(startTime=0.0)
 
 
 def test_a_step_of_n_sample_periods_runs_n_samples(design, controller, controller3, l2):
