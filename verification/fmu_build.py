@@ -94,6 +94,14 @@ def names_header(header: str, prefix: str, gen_dir: Path) -> str:
                                  "names": external_names(gen_dir)})
 
 
+def prefixed_sources(prefix: str, header: str, gen_dir: Path) -> dict[str, str]:
+    """Per .c file of generated/, a source ``prefix + name`` that compiles it prefixed."""
+    return {f"{prefix}{p.name}": render("prefixed.c.j2", {
+        "file": f"{prefix}{p.name}", "source": p.name, "prefix": prefix,
+        "names_header": header, "version": inclino.__version__})
+        for p in sorted(gen_dir.glob("*.c"))}
+
+
 def render(template: str, data: Mapping[str, Any]) -> str:
     try:
         return environment().get_template(template).render(**data)

@@ -17,9 +17,10 @@ inputs held (as Reference-FMUs do with a fixed internal step); a step that is
 not a multiple of the period, or a NaN or infinite time or step, is refused
 with ``fmi2Error`` and a logged message.
 
-generated/ is compiled inside the wrapper's translation unit with every external
-name prefixed (:data:`NAME_PREFIX`, ``templates/fmu/names.h.j2``) and hidden, so
-the binary exports the ``fmi2*`` functions only and the FMI 2.0 and FMI 3.0
+Each .c file of generated/ is compiled through a source of its own
+(``inclino_c2_<file>``, ``templates/fmu/prefixed.c.j2``) with every external name
+prefixed (:data:`NAME_PREFIX`, ``templates/fmu/names.h.j2``) and hidden, so the
+binary exports the ``fmi2*`` functions only and the FMI 2.0 and FMI 3.0
 controllers link into one program.
 
 Variables:
@@ -47,9 +48,9 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-from inclino.codegen.emit import c_literal
 from inclino.codegen.fmt import CTYPE_BITS, container_range
 from inclino.models.azimuth import convention_offset_deg
+from inclino.models.chains import device_chain
 from inclino.models.design import Design
 from inclino.models.system import FreeParameter, Instance, raw_sources, system
 
@@ -62,6 +63,7 @@ from .fmu_build import (
     compile_binary,
     names_header,
     pack,
+    prefixed_sources,
     render,
     write_unpacked,
 )
@@ -100,12 +102,10 @@ class Var:
 
 @dataclass
 class CInstance:
+    """One instance of the chain: the wrapper keeps a copy of its outputs."""
+
     name: str
-    has_state: bool
     has_params: bool
-    inputs: list[tuple[str, str]]  # (field, C expression)
-    state_init: list[tuple[str, str]]  # (field, C literal) before the first sample
-    state_from: list[tuple[str, str]]  # (field, C expression) at the first sample
 
 
 @dataclass
@@ -120,8 +120,7 @@ class ControllerData:
     int_outputs: list[dict[str, Any]] = field(default_factory=list)
     constants: list[dict[str, Any]] = field(default_factory=list)
     manifest: dict[str, Any] = field(default_factory=dict)
-    sources: list[str] = field(default_factory=list)  # the .c file(s) the build compiles
-    generated_c: list[str] = field(default_factory=list)  # generated/*.c, in the wrapper
+    sources: list[str] = field(default_factory=list)  # the .c files the build compiles
 
     @property
     def outputs(self) -> list[Var]:
@@ -176,7 +175,10 @@ def _start_of(inst: Instance, name: str) -> float:
 
 
 def per_sample_instances(design: Design) -> list[Instance]:
-    return [i for i in system(design) if i.phase == "sample"]
+    """The instances of the generated chain `device` (models/chains.py), in data-flow
+    order: what the controller runs, as the firmware does in processor-in-the-loop."""
+    names = {o.signal.split(".", 1)[0] for o in device_chain(design).outputs}
+    return [i for i in system(design) if i.name in names]
 
 
 def controller_data(design: Design, manifest: dict[str, Any]) -> ControllerData:
@@ -204,7 +206,6 @@ def controller_data(design: Design, manifest: dict[str, Any]) -> ControllerData:
         v.index = len(d.variables)
         return v
 
-    raw_index = {name: k for k, name in enumerate(RAW_CHANNELS)}
     for k, name in enumerate(RAW_CHANNELS):
         src = sources[name]
         start = max(src.lo, min(src.hi, 0))
@@ -217,69 +218,8 @@ def controller_data(design: Design, manifest: dict[str, Any]) -> ControllerData:
                       "lo": src.lo, "hi": src.hi, "start": start})
         vr_int += 1
 
-    out_of: dict[str, dict[str, Any]] = {}
     for inst in insts:
-        b = blocks[inst.name]
-        for s in b["outputs"]:
-            out_of[f"{inst.name}.{s['name']}"] = s
-    for inst in insts:
-        b = blocks[inst.name]
-        ins: list[tuple[str, str]] = []
-        for s in b["inputs"]:
-            ref = inst.inputs[s["name"]]
-            if ref != s.get("source"):
-                raise FmuError(f"generated/manifest.json: {inst.name}.{s['name']} <- "
-                               f"{s.get('source')!r}, models/system.py says {ref!r}; "
-                               "run `make generate`")
-            ctype = s["format"]["ctype"]
-            if ref.startswith("raw."):
-                if sources[ref].ctype != ctype:
-                    raise FmuError(f"{inst.name}.{s['name']}: {ctype} fed by {ref} "
-                                   f"({sources[ref].ctype})")
-                ins.append((s["name"], f"({ctype})m->raw[{raw_index[ref]}]"))
-            else:
-                up = out_of.get(ref)
-                if up is None:
-                    raise FmuError(f"{inst.name}.{s['name']} <- {ref}: not an output of an "
-                                   "earlier per-sample instance")
-                if up["format"]["ctype"] != ctype:
-                    raise FmuError(f"{inst.name}.{s['name']}: {ctype} fed by {ref} "
-                                   f"({up['format']['ctype']})")
-                src_inst, src_out = ref.split(".")
-                ins.append((s["name"], f"m->o_{src_inst}.{src_out}"))
-        states = {st["name"]: st for st in b["states"]}
-        init: list[tuple[str, str]] = []
-        start_from: list[tuple[str, str]] = []
-        for out_name, state_in in inst.block.states.items():
-            st = states[state_in]
-            ctype = st["format"]["ctype"]
-            src = inst.initial_from.get(out_name)
-            if src is None:
-                raw0 = _to_raw(st, inst.initial_state.get(out_name, 0.0))
-                init.append((out_name, c_literal(raw0, ctype)))
-                continue
-            up = out_of[src]
-            ratio = _scale(up) / _scale(st)
-            k = round(math.log2(ratio)) if ratio > 0 else 0
-            src_inst, src_out = src.split(".")
-            expr = f"m->o_{src_inst}.{src_out}"
-            if ratio != math.ldexp(1.0, k) or k < 0:
-                raise FmuError(f"{inst.name}.{out_name} starts from {src}: the formats differ by "
-                               f"{ratio!r}, not a power of two >= 1; the wrapper has no exact "
-                               "conversion for it")
-            if bool(st["binary_angle"]) != bool(up["binary_angle"]):
-                raise FmuError(f"{inst.name}.{out_name} starts from {src}: one is an angle")
-            bits = CTYPE_BITS[ctype][0]
-            if k and not st["binary_angle"]:
-                raise FmuError(f"{inst.name}.{out_name} starts from {src}: scaled non-angle")
-            if k:
-                # the same angle in finer units: modulo 2**bits, exact (levels.to_raw wraps)
-                expr = f"({ctype})((({ctype}){expr} << {k}) & {c_literal((1 << bits) - 1, ctype)})"
-            else:
-                expr = f"({ctype}){expr}"
-            start_from.append((out_name, expr))
-        d.instances.append(CInstance(inst.name, bool(b["states"]), bool(b["params"]), ins,
-                                     init, start_from))
+        d.instances.append(CInstance(inst.name, bool(blocks[inst.name]["params"])))
 
     for inst in insts:
         b = blocks[inst.name]
@@ -367,7 +307,7 @@ def model_description(d: ControllerData) -> str:
 def wrapper_data(d: ControllerData, prefix: str, header: str) -> dict[str, Any]:
     """What the wrapper templates share: the chain, the unity build, the step bound."""
     return {"d": d, "version": inclino.__version__, "names_header": header, "prefix": prefix,
-            "generated_c": d.generated_c, "max_samples_per_step": MAX_SAMPLES_PER_STEP}
+            "max_samples_per_step": MAX_SAMPLES_PER_STEP}
 
 
 def wrapper_source(d: ControllerData) -> str:
@@ -381,14 +321,14 @@ def build_controller(
     """``out_dir/controller.fmu``: sources (wrapper + generated/) and a binary for this host."""
     gen = gen_dir or inclino.REPO_ROOT / "generated"
     d = controller_data(design, load_manifest(gen))
-    d.sources = ["inclino_fmu_controller.c"]
-    d.generated_c = sorted(p.name for p in gen.glob("*.c"))
+    prefixed = prefixed_sources(NAME_PREFIX, NAMES_HEADER, gen)
+    d.sources = ["inclino_fmu_controller.c", *prefixed]
     unpacked = out_dir / "controller"
     write_unpacked(
         unpacked,
         model_description(d),
         {"inclino_fmu_controller.c": wrapper_source(d),
-         NAMES_HEADER: names_header(NAMES_HEADER, NAME_PREFIX, gen)},
+         NAMES_HEADER: names_header(NAMES_HEADER, NAME_PREFIX, gen), **prefixed},
         copied_sources=sorted([*gen.glob("*.c"), *gen.glob("*.h")]),
     )
     if compile_it:

@@ -31,7 +31,15 @@ from numpy.typing import NDArray
 
 import inclino
 
-from .fmu_build import FmuError, compile_binary, names_header, pack, render, write_unpacked
+from .fmu_build import (
+    FmuError,
+    compile_binary,
+    names_header,
+    pack,
+    prefixed_sources,
+    render,
+    write_unpacked,
+)
 from .fmu_controller import (
     DEFAULT_STOP_TIME_S,
     ControllerData,
@@ -124,11 +132,11 @@ def build_controller3(design: Design, out_dir: Path, gen_dir: Path | None = None
     """``out_dir/controller_fmi3.fmu``: FMI 3.0 CS, sources and a binary for this host."""
     gen = gen_dir or inclino.REPO_ROOT / "generated"
     d = controller_data(design, load_manifest(gen))
-    d.generated_c = sorted(p.name for p in gen.glob("*.c"))
+    prefixed = prefixed_sources(NAME_PREFIX, NAMES_HEADER, gen)
     vars3 = fmi3_variables(d)
     data = wrapper_data(d, NAME_PREFIX, NAMES_HEADER) | {
         "v3": vars3, "stubs": fmi3_stubs(), "model_identifier": MODEL_IDENTIFIER,
-        "sources": ["inclino_fmu_controller3.c"], "vr_base": FLOAT_VR_BASE,
+        "sources": ["inclino_fmu_controller3.c", *prefixed], "vr_base": FLOAT_VR_BASE,
         "stop_time": DEFAULT_STOP_TIME_S,
         "by_type": {t: [v for v in vars3 if v["type"] == t]
                     for t in ("Int16", "UInt16", "UInt32", "Float64")}}
@@ -138,7 +146,7 @@ def build_controller3(design: Design, out_dir: Path, gen_dir: Path | None = None
         render("controller3_md.xml.j2", data),
         {"inclino_fmu_controller3.c": render("controller3.c.j2", data),
          "buildDescription.xml": render("build_description.xml.j2", data),
-         NAMES_HEADER: names_header(NAMES_HEADER, NAME_PREFIX, gen)},
+         NAMES_HEADER: names_header(NAMES_HEADER, NAME_PREFIX, gen), **prefixed},
         copied_sources=sorted([*gen.glob("*.c"), *gen.glob("*.h")]),
     )
     if compile_it:

@@ -24,7 +24,11 @@ from inclino.models.plant.scenario import load_scenario, parse_scenario, run_pla
 from inclino.models.system import FreeParameter, system
 from inclino.verification import cosim
 from inclino.verification.fmu_build import FmuError, validate
-from inclino.verification.fmu_controller import RAW_CHANNELS, build_controller
+from inclino.verification.fmu_controller import (
+    RAW_CHANNELS,
+    build_controller,
+    per_sample_instances,
+)
 from inclino.verification.fmu_plant import build_plant
 from inclino.verification.fmu_slave import IntPort, RealPort, Slave
 from inclino.verification.levels import run_chain
@@ -76,8 +80,9 @@ def l2(design, fmu_dir):
 
 
 def _per_sample(design, chain):
-    insts = {i.name: i for i in system(design)}
-    return {k: v for k, v in chain.runs.items() if insts[k].phase == "sample"}
+    """The runs of the instances the controller FMU runs (the generated chain `device`)."""
+    run_by_fmu = {i.name for i in per_sample_instances(design)}
+    return {k: v for k, v in chain.runs.items() if k in run_by_fmu}
 
 
 def test_controller_fmu_validates_clean(controller):
@@ -93,7 +98,8 @@ def test_controller_fmu_is_a_source_fmu_with_a_binary(controller):
 
     names = zipfile.ZipFile(controller).namelist()
     assert "sources/inclino_fmu_controller.c" in names
-    assert "sources/inc_comp_filter.c" in names
+    assert "sources/inc_comp_filter.c" in names  # generated/, unchanged
+    assert "sources/inclino_c2_inc_comp_filter.c" in names  # compiles it, names prefixed
     assert any(n.startswith("binaries/") and n.endswith(".so") for n in names)
     # the FMI headers are fmpy's, not shipped in the FMU nor kept in the repository
     assert not any(n.endswith("fmi2Functions.h") for n in names)
@@ -705,22 +711,27 @@ def test_the_fmu_binaries_export_the_fmi_functions_only(controller, controller3,
 
 
 def test_fmi2_and_fmi3_controllers_link_into_one_library(controller, controller3, tmp_path):
-    # each controller's sources compiled as an importer would (no visibility flag, the
-    # FMU's own sources and fmpy's FMI headers), both objects in one shared library:
-    # no duplicate symbol, and it exports the fmi2* and fmi3* functions only
+    # each controller's source files (as its model or build description lists them)
+    # compiled as an importer would: no visibility flag, fmpy's FMI headers; every
+    # object of both in one shared library: no duplicate symbol, and it exports the
+    # fmi2* and fmi3* functions only
     import fmpy
+    from fmpy import read_model_description
 
     headers = Path(fmpy.__file__).parent / "c-code"
     objs = []
-    for fmu, src in ((controller, "inclino_fmu_controller.c"),
-                     (controller3, "inclino_fmu_controller3.c")):
+    for fmu in (controller, controller3):
+        listed = [f for b in read_model_description(str(fmu)).buildConfigurations
+                  for fs in b.sourceFileSets for f in fs.sourceFiles]
+        assert len(listed) > 10 and listed[0].startswith("inclino_fmu_controller")
         sources = fmu.parent / fmu.stem / "sources"
-        obj = tmp_path / (src[:-2] + ".o")
-        cc = subprocess.run(["gcc", "-std=c99", "-c", "-fPIC", "-O1", "-I", str(headers),
-                             str(sources / src), "-o", str(obj)],
-                            capture_output=True, text=True, check=False)
-        assert cc.returncode == 0, cc.stderr
-        objs.append(str(obj))
+        for src in listed:
+            obj = tmp_path / f"{fmu.stem}_{src[:-2]}.o"
+            cc = subprocess.run(["gcc", "-std=c99", "-c", "-fPIC", "-O1", "-I", str(headers),
+                                 str(sources / src), "-o", str(obj)],
+                                capture_output=True, text=True, check=False)
+            assert cc.returncode == 0, cc.stderr
+            objs.append(str(obj))
     lib = tmp_path / "both_controllers.so"
     ld = subprocess.run(["gcc", "-shared", *objs, "-o", str(lib)], capture_output=True,
                         text=True, check=False)
