@@ -9,7 +9,8 @@ work is split where it is honest to split it:
 
 * **data** (``resources/``, written by this module): the truth motion of the
   scenario as models/plant/motion.py builds it (specific force, body rate, the
-  Earth field in the body frame, truth azimuth and tilt), and, per sensor, the
+  Earth field in the body frame, truth azimuth (in the controller's convention,
+  design.toml [output]) and tilt), and, per sensor, the
   exact standard-normal draws numpy makes for that seed (the bias-walk steps
   and the white noise, one row per conversion), obtained with the same
   seeding as :func:`inclino.models.plant.scenario.run_plant`;
