@@ -28,7 +28,7 @@ from inclino.codegen.errors import CodegenError
 
 import inclino
 
-#: the project's warning set, errors included (Makefile C_WARN), for the FMU sources;
+#: the project's warning set, errors included (mk/c-tests.mk C_WARN), for the FMU sources;
 #: hidden visibility: the binaries export the FMI functions only (FMI2_Export and
 #: FMI3_Export mark those "default")
 C_FLAGS = ("-std=c99 -Wall -Wextra -Wpedantic -Wconversion -Wsign-conversion -Werror "
