@@ -23,6 +23,7 @@ from inclino.models.system_run import raw_signals
 from inclino.verification import cosim
 from inclino.verification.firmware_level import (
     CHAIN_COMMANDS,
+    build_device,
     load_manifest,
     run_firmware_level,
     write_raw_csv,
@@ -160,9 +161,6 @@ def test_switching_the_calibration_path_changes_what_the_device_runs(tmp_path: P
     and tilt now run the device's own calibration (mag_calibrate_apply (1.22),
     accel_offset_apply (1.5)), and L5 finds its printed values equal to that
     design's chain at L2."""
-    import shutil
-    import subprocess
-
     from inclino.models.design import load_design as load
 
     text = (inclino.REPO_ROOT / "models" / "design.toml").read_text()
@@ -182,17 +180,7 @@ def test_switching_the_calibration_path_changes_what_the_device_runs(tmp_path: P
     assert "mmc_calibrate_matrix" not in chains["mmc_compass"]["instances"]
     assert "accel_offset_apply" in chains["tilt"]["instances"]
     # the firmware, unchanged, against this generated folder
-    root = inclino.REPO_ROOT / "firmware"
-    srcs = [*sorted((root / "app").glob("*.c")), *sorted((root / "drivers").glob("*.c")),
-            *sorted((root / "hal" / "host").glob("*.c")), *sorted(gen.glob("*.c"))]
-    inc = [gen, root / "hal", root / "drivers", root / "app", root / "hal" / "host"]
-    exe = tmp_path / "inclino-device"
-    cc = shutil.which("gcc")
-    assert cc is not None
-    r = subprocess.run([cc, "-std=c99", "-O1", "-Wall", "-Wextra", "-Wpedantic", "-Wconversion",
-                        "-Wsign-conversion", "-Werror", *(f"-I{p}" for p in inc),
-                        *map(str, srcs), "-o", str(exe)], capture_output=True, text=True)
-    assert r.returncode == 0, r.stderr[-3000:]
+    exe = build_device(gen, tmp_path / "fw")
     lib = build_library(gen, tmp_path / "l2")
     blocks = {ir.instance: CBlock(lib, ir) for ir in exp.irs}
     step_for, initial_for = _steps(blocks)
