@@ -17,7 +17,8 @@ For each instance, in the system's data-flow order:
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
+from typing import Any
 
 from inclino.models.design import Design
 from inclino.models.system import FreeParameter, Instance, Source, design_range
@@ -26,7 +27,7 @@ from .errors import CodegenError
 from .fmt import CTYPE_BITS, Fmt, best_exp
 from .graph import Graph, build
 from .ir import BlockIR, Signal
-from .lower import Knobs, Lowered, Lowerer
+from .lower import Knobs, Lowered, Lowerer, LowererFactory, Val
 
 BAM_DEG = 360.0
 
@@ -56,6 +57,7 @@ class _Ctx:
     params: dict[str, Signal]
     states: dict[str, Signal]  # keyed by the state input name (*_prev)
     angle_outputs: set[str]
+    factory: LowererFactory
 
 
 def _param_signal(
@@ -143,18 +145,7 @@ def _out_spec(
 def _lower(
     ctx: _Ctx, knobs: Knobs, out_specs: dict[str, Signal], state_err: dict[str, float]
 ) -> Lowered:
-    low = Lowerer(
-        ctx.inst.name,
-        ctx.graph,
-        _boundary(ctx),
-        state_err,
-        out_specs,
-        knobs,
-        ctx.inst.atan2_min_radius,
-        ctx.inst.block.runs == "per_batch",
-        ctx.inst.sqrt_min,
-    )
-    return low.lower()
+    return ctx.factory.make(_boundary(ctx), knobs, out_specs, state_err).lower()
 
 
 def loop_gains(ctx: _Ctx) -> dict[str, float]:
@@ -227,6 +218,282 @@ def _meets(ctx: _Ctx, bounds: dict[str, float]) -> list[str]:
     return bad
 
 
+def lowerer_factory(inst: Instance, graph: Graph) -> LowererFactory:
+    """The Lowerer settings that follow from the instance (its graph, operating bounds)."""
+    return LowererFactory(inst.name, graph, inst.atan2_min_radius,
+                          inst.block.runs == "per_batch", inst.sqrt_min)
+
+
+# --- stage 1: boundary formats ------------------------------------------------------
+
+
+def boundary_inputs(design: Design, inst: Instance, upstream: dict[str, Signal]
+                    ) -> dict[str, Signal]:
+    """The signal inputs: the format and range of what feeds them, design ranges first."""
+    blk = inst.block
+    inputs: dict[str, Signal] = {}
+    for name in blk.signal_inputs:
+        up = upstream[inst.inputs[name]]
+        dr = design_range(design, f"{inst.name}.{name}")
+        lo, hi = dr if dr else (up.lo, up.hi)
+        inputs[name] = Signal(name, "input", up.fmt, lo, hi, blk.units[name],
+                              modular=up.modular or name in blk.all_angle_inputs,
+                              design_range=dr)
+    return inputs
+
+
+def bam_signal(name: str, unit: str, bits: int) -> Signal:
+    """An angle output or state: a binary angle of ``bits`` bits over [0, 360)."""
+    return Signal(name, "output", Fmt.of(bits, False, BAM_DEG / (1 << bits)), 0.0, BAM_DEG,
+                  unit, modular=True)
+
+
+def initial_state_specs(inst: Instance, graph: Graph, inputs: dict[str, Signal]
+                        ) -> dict[str, Signal]:
+    """The states' first formats: 32-bit binary angles, held inputs' own formats, or
+    the inputs' binary point over the declared range (else the inputs' hull)."""
+    blk = inst.block
+    hull_lo = min((s.lo for s in inputs.values()), default=0.0)
+    hull_hi = max((s.hi for s in inputs.values()), default=0.0)
+    in_base = next(iter(inputs.values())).fmt.base if inputs else 1.0
+    in_exp = min((s.fmt.exp for s in inputs.values()), default=0)
+    specs: dict[str, Signal] = {}
+    for out in blk.states:
+        lo, hi = inst.state_ranges.get(out, (hull_lo, hull_hi))
+        src = graph.node(graph.outputs[out])
+        if out in blk.angle_outputs:
+            specs[out] = bam_signal(out, blk.units[out], 32)  # the search narrows it
+        elif src.op == "input" and src.name in inputs and out not in inst.state_ranges:
+            # a held copy of an input (the previous sample): its format and range
+            held = inputs[src.name]
+            specs[out] = Signal(out, "output", held.fmt, held.lo, held.hi, blk.units[out])
+        else:
+            # integer-valued updates keep the inputs' binary point
+            specs[out] = Signal(out, "output", Fmt(32, lo < 0, in_base, in_exp), lo, hi,
+                                blk.units[out])
+    return specs
+
+
+# --- the search state ---------------------------------------------------------------
+
+
+@dataclass
+class FormatSearch:
+    """Everything the stages of one instance share: the boundary and the knobs.
+
+    ``param_bits``, ``out_bits``, ``state_specs`` and ``knobs`` are what the stages
+    change; :meth:`ctx` is the boundary they give.
+    """
+
+    design: Design
+    inst: Instance
+    graph: Graph
+    upstream: dict[str, Signal]
+    inputs: dict[str, Signal]
+    state_specs: dict[str, Signal]
+    sim_ranges: dict[str, tuple[float, float]]
+    factory: LowererFactory
+    knobs: Knobs = field(default_factory=Knobs)
+    param_bits: dict[str, int] = field(default_factory=dict)
+    out_bits: dict[str, int] = field(default_factory=dict)
+    derived: dict[str, Val] = field(default_factory=dict)
+
+    @classmethod
+    def start(cls, design: Design, inst: Instance, upstream: dict[str, Signal],
+              sim_ranges: dict[str, tuple[float, float]]) -> FormatSearch:
+        graph = build(inst.block.function, inst.block.name)
+        inputs = boundary_inputs(design, inst, upstream)
+        return cls(design, inst, graph, upstream, inputs,
+                   initial_state_specs(inst, graph, inputs), sim_ranges,
+                   lowerer_factory(inst, graph),
+                   param_bits={p: 32 for p in inst.block.parameters},
+                   out_bits={o: 32 for o in inst.block.outputs})
+
+    @property
+    def horizon(self) -> int:
+        fs = self.design.sampling.sample_rate_hz
+        return max(1, round(self.design.operating.error_horizon_s * fs))
+
+    def ctx(self) -> _Ctx:
+        blk, inst = self.inst.block, self.inst
+        params = {
+            p: _param_signal(self.design, inst, p, inst.parameters[p], self.upstream,
+                             self.param_bits.get(p, 32))
+            for p in blk.parameters
+        }
+        states = {prev: replace(self.state_specs[out], name=prev, role="state")
+                  for out, prev in blk.states.items()}
+        return _Ctx(inst, self.graph, self.design, self.inputs, params, states,
+                    set(blk.angle_outputs), self.factory)
+
+    def probe(self) -> dict[str, Val]:
+        """The outputs' natural values and ranges at the current boundary."""
+        return _probe_outputs(self.factory.make(_boundary(self.ctx()), self.knobs))
+
+    def out_specs(self) -> dict[str, Signal]:
+        """The output formats for the current ``out_bits`` over the derived ranges."""
+        blk = self.inst.block
+        ctx = self.ctx()
+        sp: dict[str, Signal] = {}
+        for name in blk.outputs:
+            v = self.derived[name]
+            base = v.fmt.base if v.fmt is not None else 1.0
+            if name in blk.states and name not in blk.angle_outputs:
+                sp[name] = replace(self.state_specs[name], derived_range=(v.lo, v.hi))
+                continue
+            sp[name] = _out_spec(ctx, name, self.out_bits.get(name, 32), v.lo, v.hi, base,
+                                 self.sim_ranges.get(f"{self.inst.name}.{name}"))
+        return sp
+
+    def evaluate(self) -> tuple[dict[str, Signal], dict[str, float]]:
+        """Output formats and their error bounds (states at their fixed point)."""
+        sp = self.out_specs()
+        for out in self.inst.block.states:
+            if out in self.inst.block.angle_outputs:
+                self.state_specs[out] = replace(sp[out])
+        return sp, _bounds(self.ctx(), self.knobs, sp, self.horizon)
+
+    def failures(self) -> list[str]:
+        """The outputs that miss their error target, in words (none: the knobs are ok)."""
+        try:
+            _, bounds = self.evaluate()
+        except CodegenError as e:
+            return [str(e)]
+        return _meets(self.ctx(), bounds)
+
+
+# --- stage 2: the state-range fixed point -------------------------------------------
+
+
+def state_range_fixed_point(search: FormatSearch, rounds: int = 6) -> None:
+    """Widen the undeclared non-angle state ranges until one step maps them into
+    themselves (min/max keep the input hull); then record the derived output ranges."""
+    blk, inst = search.inst.block, search.inst
+    for _ in range(rounds):
+        vals = search.probe()
+        changed = False
+        for out in blk.states:
+            if out in blk.angle_outputs or out in inst.state_ranges:
+                continue
+            v, s = vals[out], search.state_specs[out]
+            if v.lo < s.lo - 1e-9 or v.hi > s.hi + 1e-9:
+                search.state_specs[out] = replace(s, lo=min(s.lo, v.lo), hi=max(s.hi, v.hi))
+                changed = True
+        if not changed:
+            break
+    else:
+        raise CodegenError(
+            f"instance {inst.name}: state ranges do not converge; declare them "
+            "(models/system.py Instance.state_ranges)"
+        )
+    search.derived = search.probe()
+
+
+# --- stage 3: the narrowing search --------------------------------------------------
+
+
+def narrowing_trials(search: FormatSearch) -> list[tuple[str, object]]:
+    """Every knob that may go to 16 bits, in the fixed order the search tries them."""
+    blk, inst, graph = search.inst.block, search.inst, search.graph
+    angle = set(blk.angle_outputs)
+    # (a square has one operand: its knob is (node, 0))
+    mul_nodes = [n.id for n in graph.nodes if n.op in ("mul", "sq")]
+    atan_nodes = [n.id for n in graph.nodes if n.op == "atan2"]
+    wide = search.factory.make(_boundary(search.ctx()), search.knobs, search.out_specs())
+    wide.lower()
+    return (
+        [("state", o) for o in blk.states if o not in angle]
+        + [("atan2", i) for i in atan_nodes]
+        + [("out", o) for o in blk.outputs if o not in blk.states or o in angle]
+        + [("param", p) for p in blk.parameters if isinstance(inst.parameters[p], FreeParameter)]
+        + [("mul", (i, k)) for i in mul_nodes for k in (0, 1)]
+        + [("const", i) for i in sorted(wide.wide_constants)]
+    )
+
+
+def _narrow_state(search: FormatSearch, key: str) -> bool:
+    """State ``key`` in 16 bits, or False when its range does not fit them."""
+    st = search.state_specs[key]
+    signed = st.lo < 0
+    try:
+        e = max(best_exp(st.lo, st.hi, st.fmt.base, 16, signed), st.fmt.exp)
+    except CodegenError:
+        return False
+    narrowed = replace(st, fmt=Fmt(16, signed, st.fmt.base, e))
+    lo_raw, hi_raw = st.lo / narrowed.fmt.scale, st.hi / narrowed.fmt.scale
+    if not (narrowed.fmt.raw_min <= lo_raw and hi_raw <= narrowed.fmt.raw_max):
+        return False
+    search.state_specs[key] = narrowed
+    return True
+
+
+def apply_trial(search: FormatSearch, kind: str, key: object) -> bool:
+    """Set one knob to 16 bits; False when the knob cannot take them at all."""
+    k = search.knobs
+    if kind == "state":
+        return _narrow_state(search, str(key))
+    table: dict[str, dict[Any, int]] = {"atan2": k.atan2_bits, "mul": k.operand_bits,
+                                        "const": k.const_bits, "out": search.out_bits,
+                                        "param": search.param_bits}
+    table[kind][key] = 16
+    return True
+
+
+def narrowing_search(search: FormatSearch) -> None:
+    """Greedy: each knob in turn goes to 16 bits if every target still holds."""
+    bad = search.failures()
+    if bad:
+        raise CodegenError(
+            f"instance {search.inst.name}: even at 32 bits the error targets are not met: "
+            + "; ".join(bad)
+        )
+    for kind, key in narrowing_trials(search):
+        k = search.knobs
+        saved = (dict(k.operand_bits), dict(k.atan2_bits), dict(k.const_bits),
+                 dict(search.out_bits), dict(search.param_bits), dict(search.state_specs))
+        if not apply_trial(search, kind, key):
+            continue
+        if search.failures():
+            k.operand_bits, k.atan2_bits, k.const_bits = saved[0], saved[1], saved[2]
+            for live, old in zip((search.out_bits, search.param_bits, search.state_specs),
+                                 saved[3:], strict=True):
+                live.clear()
+                live.update(old)  # type: ignore[arg-type]
+
+
+# --- stage 4: the block's IR --------------------------------------------------------
+
+
+def block_ir(search: FormatSearch) -> BlockIR:
+    """The IR at the chosen knobs (the requantisations fused), with its error bounds."""
+    inst, blk = search.inst, search.inst.block
+    specs, bounds = search.evaluate()
+    ctx = search.ctx()
+    final = _lower(ctx, search.knobs, specs, {})
+    # state error bounds at their fixed point, reported on the outputs
+    outputs = [
+        replace(specs[o], error=bounds[o], sim_range=search.sim_ranges.get(f"{inst.name}.{o}"))
+        for o in blk.outputs
+    ]
+    return BlockIR(
+        instance=inst.name,
+        block=blk.name,
+        equations=blk.equations,
+        summary=blk.summary,
+        runs=blk.runs,
+        inputs=[ctx.inputs[n] for n in blk.signal_inputs],
+        params=[ctx.params[p] for p in blk.parameters],
+        states=[ctx.states[prev] for prev in blk.states.values()],
+        state_pairs=dict(blk.states),
+        outputs=outputs,
+        ops=final.ops,
+        kernels=final.kernels,
+        notes=final.notes,
+        operating=inst.operating,
+        warnings=[w for s in outputs if (w := range_warning(inst.name, s))],
+    )
+
+
 def lower_instance(
     design: Design,
     inst: Instance,
@@ -237,231 +504,13 @@ def lower_instance(
 
     ``sim_ranges`` ("instance.signal" -> (min, max)) are the ranges the float model
     showed on the scenarios; they are merged into the output ranges and reported.
+    The stages: boundary formats (:meth:`FormatSearch.start`), the state-range fixed
+    point, the narrowing search, the IR (fused, :func:`.lower.fuse_requantisations`).
     """
-    sim_ranges = sim_ranges or {}
-    blk = inst.block
-    graph = build(blk.function, blk.name)
-    inputs: dict[str, Signal] = {}
-    for name in blk.signal_inputs:
-        up = upstream[inst.inputs[name]]
-        dr = design_range(design, f"{inst.name}.{name}")
-        lo, hi = dr if dr else (up.lo, up.hi)
-        inputs[name] = Signal(
-            name,
-            "input",
-            up.fmt,
-            lo,
-            hi,
-            blk.units[name],
-            modular=up.modular or name in blk.all_angle_inputs,
-            design_range=dr,
-        )
-    angle_outputs = set(blk.angle_outputs)
-    knobs = Knobs()
-    fs = design.sampling.sample_rate_hz
-    horizon = max(1, round(design.operating.error_horizon_s * fs))
-
-    def make_ctx(param_bits: dict[str, int], state_specs: dict[str, Signal]) -> _Ctx:
-        params = {
-            p: _param_signal(design, inst, p, inst.parameters[p], upstream, param_bits.get(p, 32))
-            for p in blk.parameters
-        }
-        states = {
-            prev: replace(state_specs[out], name=prev, role="state")
-            for out, prev in blk.states.items()
-        }
-        return _Ctx(inst, graph, design, inputs, params, states, angle_outputs)
-
-    def bam_state(out: str, bits: int) -> Signal:
-        """An angle state: a binary angle of ``bits`` bits over [0, 360)."""
-        return Signal(out, "output", Fmt.of(bits, False, BAM_DEG / (1 << bits)), 0.0, BAM_DEG,
-                      blk.units[out], modular=True)
-
-    hull_lo = min((s.lo for s in inputs.values()), default=0.0)
-    hull_hi = max((s.hi for s in inputs.values()), default=0.0)
-    in_base = next(iter(inputs.values())).fmt.base if inputs else 1.0
-    in_exp = min((s.fmt.exp for s in inputs.values()), default=0)
-    state_specs: dict[str, Signal] = {}
-    for out in blk.states:
-        lo, hi = inst.state_ranges.get(out, (hull_lo, hull_hi))
-        src = graph.node(graph.outputs[out])
-        if out in angle_outputs:
-            state_specs[out] = bam_state(out, 32)  # provisional; the search narrows it
-        elif src.op == "input" and src.name in inputs and out not in inst.state_ranges:
-            # a held copy of an input (the previous sample): its format and range
-            held = inputs[src.name]
-            state_specs[out] = Signal(out, "output", held.fmt, held.lo, held.hi, blk.units[out])
-        else:
-            # integer-valued updates keep the inputs' binary point
-            fmt = Fmt(32, lo < 0, in_base, in_exp)
-            state_specs[out] = Signal(out, "output", fmt, lo, hi, blk.units[out])
-    param_bits = {p: 32 for p in blk.parameters}
-
-    # fixed point of the non-angle state ranges (min/max keep the input hull)
-    ctx = make_ctx(param_bits, state_specs)
-    for _ in range(6):
-        probe = Lowerer(
-            inst.name,
-            graph,
-            _boundary(ctx),
-            {},
-            {},
-            knobs,
-            inst.atan2_min_radius,
-            blk.runs == "per_batch",
-            inst.sqrt_min,
-        )
-        vals = _probe_outputs(probe)
-        changed = False
-        for out in blk.states:
-            if out in angle_outputs or out in inst.state_ranges:
-                continue
-            v = vals[out]
-            s = state_specs[out]
-            if v.lo < s.lo - 1e-9 or v.hi > s.hi + 1e-9:
-                state_specs[out] = replace(s, lo=min(s.lo, v.lo), hi=max(s.hi, v.hi))
-                changed = True
-        ctx = make_ctx(param_bits, state_specs)
-        if not changed:
-            break
-    else:
-        raise CodegenError(
-            f"instance {inst.name}: state ranges do not converge; declare them "
-            "(models/system.py Instance.state_ranges)"
-        )
-
-    probe = Lowerer(
-        inst.name,
-        graph,
-        _boundary(ctx),
-        {},
-        {},
-        knobs,
-        inst.atan2_min_radius,
-        blk.runs == "per_batch",
-        inst.sqrt_min,
-    )
-    derived = _probe_outputs(probe)
-
-    def specs_for(out_bits: dict[str, int]) -> dict[str, Signal]:
-        sp: dict[str, Signal] = {}
-        for name in blk.outputs:
-            v = derived[name]
-            base = v.fmt.base if v.fmt is not None else 1.0
-            if name in blk.states and name not in angle_outputs:
-                st = state_specs[name]
-                sp[name] = replace(st, derived_range=(v.lo, v.hi))
-                continue
-            sp[name] = _out_spec(
-                ctx,
-                name,
-                out_bits.get(name, 32),
-                v.lo,
-                v.hi,
-                base,
-                sim_ranges.get(f"{inst.name}.{name}"),
-            )
-        return sp
-
-    out_bits = {name: 32 for name in blk.outputs}
-
-    def evaluate() -> tuple[dict[str, Signal], dict[str, float]]:
-        nonlocal ctx
-        sp = specs_for(out_bits)
-        for out in blk.states:
-            if out in angle_outputs:
-                state_specs[out] = replace(sp[out])
-        ctx = make_ctx(param_bits, state_specs)
-        return sp, _bounds(ctx, knobs, sp, horizon)
-
-    specs, bounds = evaluate()
-    bad = _meets(ctx, bounds)
-    if bad:
-        raise CodegenError(
-            f"instance {inst.name}: even at 32 bits the error targets are not met: "
-            + "; ".join(bad)
-        )
-    # greedy narrowing, in a fixed order
-    mul_nodes = [n.id for n in graph.nodes if n.op in ("mul", "sq")]
-    # (a square has one operand: its knob is (node, 0))
-    atan_nodes = [n.id for n in graph.nodes if n.op == "atan2"]
-    wide = Lowerer(inst.name, graph, _boundary(ctx), {}, specs, knobs, inst.atan2_min_radius,
-                   blk.runs == "per_batch", inst.sqrt_min)
-    wide.lower()
-    trials: list[tuple[str, object]] = (
-        [("state", o) for o in blk.states if o not in angle_outputs]
-        + [("atan2", i) for i in atan_nodes]
-        + [("out", o) for o in blk.outputs if o not in blk.states or o in angle_outputs]
-        + [("param", p) for p in blk.parameters if isinstance(inst.parameters[p], FreeParameter)]
-        + [("mul", (i, k)) for i in mul_nodes for k in (0, 1)]
-        + [("const", i) for i in sorted(wide.wide_constants)]
-    )
-    for kind, key in trials:
-        saved = (dict(knobs.operand_bits), dict(knobs.atan2_bits), dict(out_bits), dict(param_bits))
-        saved_consts = dict(knobs.const_bits)
-        saved_states = dict(state_specs)
-        if kind == "state":
-            st = state_specs[key]  # type: ignore[index]
-            signed = st.lo < 0
-            try:
-                e = max(best_exp(st.lo, st.hi, st.fmt.base, 16, signed), st.fmt.exp)
-            except CodegenError:
-                continue
-            narrowed = replace(st, fmt=Fmt(16, signed, st.fmt.base, e))
-            lo_raw, hi_raw = st.lo / narrowed.fmt.scale, st.hi / narrowed.fmt.scale
-            if not (narrowed.fmt.raw_min <= lo_raw and hi_raw <= narrowed.fmt.raw_max):
-                continue
-            state_specs[key] = narrowed  # type: ignore[index]
-        elif kind == "atan2":
-            knobs.atan2_bits[key] = 16  # type: ignore[index]
-        elif kind == "mul":
-            knobs.operand_bits[key] = 16  # type: ignore[index]
-        elif kind == "const":
-            knobs.const_bits[key] = 16  # type: ignore[index]
-        elif kind == "out":
-            out_bits[key] = 16  # type: ignore[index]
-        else:
-            param_bits[key] = 16  # type: ignore[index]
-        try:
-            specs, bounds = evaluate()
-            ok = not _meets(ctx, bounds)
-        except CodegenError:
-            ok = False
-        if not ok:
-            knobs.const_bits = saved_consts
-            state_specs.clear()
-            state_specs.update(saved_states)
-            knobs.operand_bits, knobs.atan2_bits = saved[0], saved[1]
-            out_bits.clear()
-            out_bits.update(saved[2])
-            param_bits.clear()
-            param_bits.update(saved[3])
-    specs, bounds = evaluate()
-    final = _lower(ctx, knobs, specs, {})
-    # state error bounds at their fixed point, reported on the outputs
-    outputs = [
-        replace(specs[o], error=bounds[o], sim_range=sim_ranges.get(f"{inst.name}.{o}"))
-        for o in blk.outputs
-    ]
-    warnings = [w for s in outputs if (w := range_warning(inst.name, s))]
-    states = [ctx.states[prev] for prev in blk.states.values()]
-    return BlockIR(
-        instance=inst.name,
-        block=blk.name,
-        equations=blk.equations,
-        summary=blk.summary,
-        runs=blk.runs,
-        inputs=[ctx.inputs[n] for n in blk.signal_inputs],
-        params=[ctx.params[p] for p in blk.parameters],
-        states=states,
-        state_pairs={o: p for o, p in blk.states.items()},
-        outputs=outputs,
-        ops=final.ops,
-        kernels=final.kernels,
-        notes=final.notes,
-        operating=inst.operating,
-        warnings=warnings,
-    )
+    search = FormatSearch.start(design, inst, upstream, sim_ranges or {})
+    state_range_fixed_point(search)
+    narrowing_search(search)
+    return block_ir(search)
 
 
 def range_warning(instance: str, s: Signal) -> str | None:
@@ -483,13 +532,13 @@ def range_warning(instance: str, s: Signal) -> str | None:
     )
 
 
-def _probe_outputs(low: Lowerer) -> dict[str, object]:
+def _probe_outputs(low: Lowerer) -> dict[str, Val]:
     """Lower without output conversion: the outputs' natural values and ranges."""
     from .graph import live_nodes
 
     for node in live_nodes(low.g):
         low.vals[node.id] = low.node(node)
-    return {name: low.vals[nid] for name, nid in low.g.outputs.items()}  # type: ignore[misc]
+    return {name: low.vals[nid] for name, nid in low.g.outputs.items()}
 
 
 def signals_of(ir: BlockIR) -> dict[str, Signal]:

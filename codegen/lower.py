@@ -96,6 +96,30 @@ class Lowered:
     notes: list[str]
 
 
+@dataclass(frozen=True)
+class LowererFactory:
+    """What every lowering of one instance shares: its graph and operating bounds.
+
+    :meth:`make` gives a :class:`Lowerer` for one boundary and set of knobs.
+    """
+
+    instance: str
+    graph: Graph
+    atan2_radius: tuple[float, ...]
+    allow_division: bool
+    sqrt_min: tuple[float, ...] = ()
+
+    def make(
+        self,
+        boundary: dict[str, Signal],
+        knobs: Knobs,
+        out_specs: dict[str, Signal] | None = None,
+        boundary_err: dict[str, float] | None = None,
+    ) -> Lowerer:
+        return Lowerer(self.instance, self.graph, boundary, boundary_err or {}, out_specs or {},
+                       knobs, self.atan2_radius, self.allow_division, self.sqrt_min)
+
+
 class Lowerer:
     """Lower one instance's graph for given boundary signals and knobs."""
 
