@@ -17,6 +17,7 @@ import inclino
 
 from .fmt import CTYPE_BITS, container_range
 from .ir import BlockIR, Op, Signal
+from .share import SharedStep
 
 
 def environment() -> jinja2.Environment:
@@ -191,89 +192,150 @@ def _field(s: Signal) -> dict[str, str]:
     return {"ctype": s.ctype, "name": s.name, "doc": doc}
 
 
-def block_data(ir: BlockIR, source: str, initial: dict[str, float]) -> dict[str, Any]:
-    """The template variables of one block (header and source)."""
-    prefix = f"inc_{ir.instance}"
+def _ops_data(ir: BlockIR) -> list[dict[str, Any]]:
     names = _Names(ir)
     types: dict[str, str] = {}
     ops: list[dict[str, Any]] = []
     for op in ir.ops:
         ops.append(op_data(op, types, names))
         types[op.dst] = op.ctype
-    state_fields = [
-        replace(next(s for s in ir.outputs if s.name == out), role="state")
-        for out in ir.state_pairs
-    ]
-    structs = [
-        {"name": f"{prefix}_in_t", "doc": "inputs", "fields": [_field(s) for s in ir.inputs]},
-    ]
+    return ops
+
+
+def _state_fields(ir: BlockIR) -> list[Signal]:
+    return [replace(next(s for s in ir.outputs if s.name == out), role="state")
+            for out in ir.state_pairs]
+
+
+def _struct_groups(ir: BlockIR) -> list[tuple[str, str, list[Signal]]]:
+    """(type suffix, doc, signals) of each struct of the block's interface."""
+    groups = [("in_t", "inputs", ir.inputs)]
     if ir.params:
-        structs.append(
-            {
-                "name": f"{prefix}_params_t",
-                "doc": "parameters (calibration data)",
-                "fields": [_field(s) for s in ir.params],
-            }
-        )
-    if state_fields:
-        structs.append(
-            {
-                "name": f"{prefix}_state_t",
-                "doc": "state, kept between steps",
-                "fields": [_field(s) for s in state_fields],
-            }
-        )
-    structs.append(
-        {"name": f"{prefix}_out_t", "doc": "outputs", "fields": [_field(s) for s in ir.outputs]}
-    )
-    sig = []
-    if state_fields:
+        groups.append(("params_t", "parameters (calibration data)", ir.params))
+    if ir.state_pairs:
+        groups.append(("state_t", "state, kept between steps", _state_fields(ir)))
+    groups.append(("out_t", "outputs", ir.outputs))
+    return groups
+
+
+def _structs(prefix: str, irs: list[BlockIR]) -> list[dict[str, Any]]:
+    """The interface structs; fields of several instances (one shared step) are
+    documented per instance where their formats differ."""
+    per_ir = [_struct_groups(ir) for ir in irs]
+    out = []
+    for k, (suffix, doc, sigs) in enumerate(per_ir[0]):
+        fields = []
+        for j, s in enumerate(sigs):
+            docs = [_field(g[k][2][j])["doc"] for g in per_ir]
+            f = _field(s)
+            if len(set(docs)) > 1:
+                f["doc"] = "; ".join(f"{ir.instance}: {d}" for ir, d in zip(irs, docs, strict=True))
+            fields.append(f)
+        out.append({"name": f"{prefix}_{suffix}", "suffix": suffix, "doc": doc, "fields": fields})
+    return out
+
+
+def _signature(prefix: str, ir: BlockIR) -> tuple[str, str]:
+    """The step's parameter list and the argument list that forwards it."""
+    sig, args = [], []
+    if ir.state_pairs:
         sig.append(f"{prefix}_state_t *state")
+        args.append("state")
     if ir.params:
         sig.append(f"const {prefix}_params_t *params")
+        args.append("params")
     sig += [f"const {prefix}_in_t *in", f"{prefix}_out_t *out"]
+    args += ["in", "out"]
+    return ", ".join(sig), ", ".join(args)
+
+
+def _init_data(ir: BlockIR, initial: dict[str, float]) -> list[dict[str, str]]:
     init = []
-    for s in state_fields:
+    for s in _state_fields(ir):
         v = initial.get(s.name, 0.0)
         raw = round(v / s.fmt.scale) % (1 << s.fmt.bits) if s.modular else round(v / s.fmt.scale)
         init.append(
             {"name": s.name, "literal": c_literal(raw, s.ctype), "doc": f"{_g(v)} {s.unit}"}
         )
-    table = [_signal_row(s) for s in (*ir.inputs, *ir.params, *ir.outputs)]
-    frac_macros = [
+    return init
+
+
+def _frac_macros(ir: BlockIR) -> list[dict[str, Any]]:
+    return [
         {"name": f"INC_{ir.instance.upper()}_{role}_{s.name.upper()}_FRAC", "value": -s.fmt.exp}
         for role, sigs in (("IN", ir.inputs), ("PARAM", ir.params), ("OUT", ir.outputs))
         for s in sigs
         if s.fmt.base == 1.0 and not s.modular
     ]
-    step_doc = [
+
+
+def _step_doc(ir: BlockIR) -> list[str]:
+    has_state = bool(ir.state_pairs)
+    doc = [
         f"Reads in{', params' if ir.params else ''}"
-        f"{', state' if state_fields else ''}; writes out"
-        f"{' and the new state' if state_fields else ''}."
+        f"{', state' if has_state else ''}; writes out"
+        f"{' and the new state' if has_state else ''}."
     ]
-    step_doc += [f"Note: {n}." for n in ir.notes]
+    return doc + [f"Note: {n}." for n in ir.notes]
+
+
+def _module_data(stem: str, ir: BlockIR, source: str) -> dict[str, Any]:
+    """What the header and the source of a module with a step share."""
+    prefix = f"inc_{stem}"
+    signature, call_args = _signature(prefix, ir)
     return {
-        "instance": ir.instance,
-        "guard": ir.instance.upper(),
+        "guard": stem.upper(),
         "prefix": prefix,
         "block": ir.block,
         "source": source,
         "summary": ir.summary,
         "equations": " ".join(ir.equations) or "(no equation number)",
-        "operating": ir.operating,
         "runs": ir.runs,
-        "table": table,
-        "frac_macros": frac_macros,
-        "structs": structs,
-        "has_state": bool(state_fields),
-        "init": init,
-        "init_doc": ", ".join(f"{i['name']} = {i['doc']}" for i in init),
-        "signature": ", ".join(sig),
-        "step_doc": step_doc,
-        "ops": ops,
+        "has_state": bool(ir.state_pairs),
+        "signature": signature,
+        "call_args": call_args,
+        "step_doc": _step_doc(ir),
+        "ops": _ops_data(ir),
         "state_updates": list(ir.state_pairs),
         "uses_kernels": bool(ir.kernels),
     }
+
+
+def block_data(ir: BlockIR, source: str, initial: dict[str, float],
+               shared: SharedStep | None = None) -> dict[str, Any]:
+    """The template variables of one block (header and source).
+
+    With ``shared``, the block's step is the shared step of its IR: the header
+    names that step's types, the source forwards to it.
+    """
+    init = _init_data(ir, initial)
+    data = _module_data(ir.instance, ir, source)
+    data |= {
+        "instance": ir.instance,
+        "operating": ir.operating,
+        "table": [_signal_row(s) for s in (*ir.inputs, *ir.params, *ir.outputs)],
+        "frac_macros": _frac_macros(ir),
+        "structs": _structs(data["prefix"], [ir]),
+        "init": init,
+        "init_doc": ", ".join(f"{i['name']} = {i['doc']}" for i in init),
+        "shared": None,
+    }
+    if shared is not None:
+        own = [w for w, has in (("state", ir.state_pairs), ("parameters", ir.params)) if has]
+        data["shared"] = {
+            "prefix": f"inc_{shared.name}",
+            "others": [i for i in shared.instances if i != ir.instance],
+            "own": " and ".join(own) or "inputs and outputs",
+        }
+    return data
+
+
+def shared_data(step: SharedStep, irs: list[BlockIR], source: str) -> dict[str, Any]:
+    """The template variables of a shared step's module (c/shared.h.j2, c/shared.c.j2)."""
+    data = _module_data(step.name, irs[0], source)
+    data |= {"name": step.name, "instances": list(step.instances),
+             "structs": _structs(data["prefix"], irs)}
+    return data
 
 
 def defaults_data(ir: BlockIR, defaults: dict[str, float]) -> dict[str, Any] | None:

@@ -13,6 +13,7 @@ import json
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from inclino.models.catalog import block_sources
@@ -24,9 +25,10 @@ from inclino.models.system_run import run_system
 import inclino
 
 from . import kernels
-from .emit import block_data, defaults_data, environment
+from .emit import block_data, defaults_data, environment, shared_data
 from .formats import lower_instance, signals_of, source_signal
 from .ir import BlockIR, Signal
+from .share import SharedStep, shared_steps
 
 GENERATOR_VERSION = inclino.__version__
 DEFAULT_OUT = inclino.REPO_ROOT / "generated"
@@ -112,11 +114,17 @@ def _signal_json(s: Signal) -> dict[str, object]:
     return d
 
 
-def manifest(design: Design, irs: list[BlockIR], insts: list[Instance]) -> dict[str, object]:
+def manifest(design: Design, irs: list[BlockIR], insts: list[Instance],
+             steps: list[SharedStep] = ()) -> dict[str, object]:  # type: ignore[assignment]
     by_name = {i.name: i for i in insts}
+    step_of = {name: st for st in steps for name in st.instances}
     blocks = []
     for ir in irs:
         inst = by_name[ir.instance]
+        shared = step_of.get(ir.instance)
+        files = [f"inc_{ir.instance}.h", f"inc_{ir.instance}.c"]
+        if shared is not None:
+            files += [f"inc_{shared.name}.h", f"inc_{shared.name}.c"]
         blocks.append(
             {
                 "instance": ir.instance,
@@ -124,11 +132,12 @@ def manifest(design: Design, irs: list[BlockIR], insts: list[Instance]) -> dict[
                 "equations": list(ir.equations),
                 "summary": ir.summary,
                 "runs": ir.runs,
-                "files": [f"inc_{ir.instance}.h", f"inc_{ir.instance}.c"],
+                "files": files,
                 "functions": {
                     "init": f"inc_{ir.instance}_init" if ir.states else None,
                     "step": f"inc_{ir.instance}_step",
-                },
+                }
+                | ({"shared_step": f"inc_{shared.name}_step"} if shared else {}),
                 "inputs": [_signal_json(s) | {"source": inst.inputs[s.name]} for s in ir.inputs],
                 "params": [
                     _signal_json(s)
@@ -183,18 +192,19 @@ def manifest(design: Design, irs: list[BlockIR], insts: list[Instance]) -> dict[
     }
 
 
-def export(design: Design, progress: Callable[[str], None] | None = None) -> Export:
-    """Everything generated/ holds, as text, without writing it."""
-    insts = system(design)
-    irs = lower_system(design, progress)
+def _block_files(design: Design, irs: list[BlockIR], insts: list[Instance],
+                 steps: list[SharedStep]) -> tuple[dict[str, str], list[dict[str, Any]]]:
+    """inc_<instance>.h/.c of every instance, inc_<shared>.h/.c of every shared step,
+    and the default-parameter data of inc_defaults.c."""
     env = environment()
     sources = block_sources(design)
-    files: dict[str, str] = dict(kernels.render_runtime(GENERATOR_VERSION))
     by_name = {i.name: i for i in insts}
+    step_of = {name: st for st in steps for name in st.instances}
+    files: dict[str, str] = {}
     defaults = []
     for ir in irs:
         inst = by_name[ir.instance]
-        data = block_data(ir, sources[ir.block], inst.initial_state)
+        data = block_data(ir, sources[ir.block], inst.initial_state, step_of.get(ir.instance))
         ctx = {"b": data, "generator_version": GENERATOR_VERSION}
         files[f"inc_{ir.instance}.h"] = env.get_template("c/block.h.j2").render(**ctx)
         files[f"inc_{ir.instance}.c"] = env.get_template("c/block.c.j2").render(**ctx)
@@ -202,6 +212,24 @@ def export(design: Design, progress: Callable[[str], None] | None = None) -> Exp
         dd = defaults_data(ir, {**inst.defaults, **free})
         if dd:
             defaults.append(dd)
+    for st in steps:
+        group = [ir for ir in irs if ir.instance in st.instances]
+        ctx = {"b": shared_data(st, group, sources[st.block]),
+               "generator_version": GENERATOR_VERSION}
+        files[f"inc_{st.name}.h"] = env.get_template("c/shared.h.j2").render(**ctx)
+        files[f"inc_{st.name}.c"] = env.get_template("c/shared.c.j2").render(**ctx)
+    return files, defaults
+
+
+def export(design: Design, progress: Callable[[str], None] | None = None) -> Export:
+    """Everything generated/ holds, as text, without writing it."""
+    insts = system(design)
+    irs = lower_system(design, progress)
+    steps = shared_steps(irs)
+    env = environment()
+    files: dict[str, str] = dict(kernels.render_runtime(GENERATOR_VERSION))
+    block_files, defaults = _block_files(design, irs, insts, steps)
+    files |= block_files
     common = {
         "generator_version": GENERATOR_VERSION,
         "design_file": "models/design.toml",
@@ -219,7 +247,7 @@ def export(design: Design, progress: Callable[[str], None] | None = None) -> Exp
         defaults=defaults, **common
     )
     files["manifest.json"] = (
-        json.dumps(manifest(design, irs, insts), indent=2, sort_keys=False) + "\n"
+        json.dumps(manifest(design, irs, insts, steps), indent=2, sort_keys=False) + "\n"
     )
     return Export(irs, dict(sorted(files.items())))
 

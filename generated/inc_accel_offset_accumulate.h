@@ -32,28 +32,13 @@
 #define INC_ACCEL_OFFSET_ACCUMULATE_OUT_SUM_Z_CNT_FRAC 0
 #define INC_ACCEL_OFFSET_ACCUMULATE_OUT_N_FRAC 0
 
-/* inputs */
-typedef struct {
-    int16_t x_cnt; /* sQ15.0, 1 LSB = 1 count */
-    int16_t y_cnt; /* sQ15.0, 1 LSB = 1 count */
-    int16_t z_cnt; /* sQ15.0, 1 LSB = 1 count */
-} inc_accel_offset_accumulate_in_t;
+/* The step is inc_imu_offset_accumulate_step (inc_imu_offset_accumulate.c), shared with
+ * gyro_offset_accumulate: the same fixed-point IR on the same C types. */
+#include "inc_imu_offset_accumulate.h"
 
-/* state, kept between steps */
-typedef struct {
-    int32_t sum_x_cnt; /* sQ31.0, 1 LSB = 1 count */
-    int32_t sum_y_cnt; /* sQ31.0, 1 LSB = 1 count */
-    int32_t sum_z_cnt; /* sQ31.0, 1 LSB = 1 count */
-    uint16_t n; /* uQ16.0, 1 LSB = 1 */
-} inc_accel_offset_accumulate_state_t;
-
-/* outputs */
-typedef struct {
-    int32_t sum_x_cnt; /* sQ31.0, 1 LSB = 1 count */
-    int32_t sum_y_cnt; /* sQ31.0, 1 LSB = 1 count */
-    int32_t sum_z_cnt; /* sQ31.0, 1 LSB = 1 count */
-    uint16_t n; /* uQ16.0, 1 LSB = 1 */
-} inc_accel_offset_accumulate_out_t;
+typedef inc_imu_offset_accumulate_in_t inc_accel_offset_accumulate_in_t; /* inputs */
+typedef inc_imu_offset_accumulate_state_t inc_accel_offset_accumulate_state_t; /* state, kept between steps */
+typedef inc_imu_offset_accumulate_out_t inc_accel_offset_accumulate_out_t; /* outputs */
 
 /* Sets the state to its initial value: sum_x_cnt = 0 count, sum_y_cnt = 0 count, sum_z_cnt = 0 count, n = 0 1. */
 void inc_accel_offset_accumulate_init(inc_accel_offset_accumulate_state_t *state);

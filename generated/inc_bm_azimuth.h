@@ -23,16 +23,12 @@
 #define INC_BM_AZIMUTH_IN_MX_CNT_FRAC 1
 #define INC_BM_AZIMUTH_IN_MY_CNT_FRAC 1
 
-/* inputs */
-typedef struct {
-    int16_t mx_cnt; /* sQ14.1, 1 LSB = 0.5 count */
-    int16_t my_cnt; /* sQ14.1, 1 LSB = 0.5 count */
-} inc_bm_azimuth_in_t;
+/* The step is inc_mag_azimuth_step (inc_mag_azimuth.c), shared with
+ * mmc_azimuth: the same fixed-point IR on the same C types. */
+#include "inc_mag_azimuth.h"
 
-/* outputs */
-typedef struct {
-    uint16_t azimuth_deg; /* binary angle, 1 LSB = 0.00549316406 deg, error <= 0.00668658203 deg */
-} inc_bm_azimuth_out_t;
+typedef inc_mag_azimuth_in_t inc_bm_azimuth_in_t; /* inputs */
+typedef inc_mag_azimuth_out_t inc_bm_azimuth_out_t; /* outputs */
 
 /*
  * One step of `mag_azimuth` (2.11) (2.12).
