@@ -8,6 +8,7 @@ those were taken by :mod:`.formats` and are in the IR.
 
 from __future__ import annotations
 
+import textwrap
 from dataclasses import replace
 from typing import Any
 
@@ -51,10 +52,14 @@ def _g(x: float) -> str:
 
 
 class _Names:
-    """C spellings of the IR's load and store places for one block."""
+    """C spellings of the IR's load and store places and constants for one module."""
 
-    def __init__(self, ir: BlockIR) -> None:
+    def __init__(self, ir: BlockIR, prefix: str = "") -> None:
         self.prev_to_out = {prev: out for out, prev in ir.state_pairs.items()}
+        self.macro = prefix.upper()
+
+    def const(self, name: str) -> str:
+        return f"{self.macro}_{name.upper()}"
 
     def src(self, place: str) -> str:
         kind, name = place.split(".", 1)
@@ -79,7 +84,7 @@ def op_data(op: Op, types: dict[str, str], names: _Names) -> dict[str, Any]:
         "kind": op.kind,
         "dst": op.dst,
         "ctype": op.ctype,
-        "note": op.note.replace("*/", "* /"),
+        "note": comment(op).replace("*/", "* /"),
         "args": [] if op.kind == "load" else [{"name": a, "ctype": types[a]} for a in op.args],
         "modular": op.modular,
         "sat": False,
@@ -109,7 +114,8 @@ def op_data(op: Op, types: dict[str, str], names: _Names) -> dict[str, Any]:
             if cbits == 16
             else "mul32x32"
         )
-        d["c_literal"] = c_literal(c, "int16_t" if cbits == 16 else "int32_t")
+        d["c_literal"] = (names.const(op.const) if op.const
+                          else c_literal(c, "int16_t" if cbits == 16 else "int32_t"))
         d["shift"] = n
         _clamp(d, bool(sat), "int32_t", tlo, thi)
     elif op.kind == "mul":
@@ -145,6 +151,52 @@ def op_data(op: Op, types: dict[str, str], names: _Names) -> dict[str, Any]:
     elif op.kind == "store":
         d["target"] = names.dst(op.dst)
     return d
+
+
+#: op notes that only name the operator the statement shows
+_OPERATOR_NOTES = frozenset({"+", "-", "*", "/", "fmin", "fmax"})
+
+
+def comment(op: Op) -> str:
+    """The C comment of an op: what the statement does not already say, or ""."""
+    note = op.note
+    if op.kind in ("load", "store") and note in (op.args[0].split(".", 1)[-1],
+                                                 op.dst.split(".", 1)[-1]):
+        return ""
+    if op.kind == "wrap" and op.imm == (0,) and op.ctype == "uint32_t":
+        return "wrap to [0, 360): 2^32 LSB = 360 deg, so the uint32 value already is"
+    parts = []
+    for part in note.split(", "):
+        head, _, rest = part.partition(" (")
+        if head in _OPERATOR_NOTES:
+            part = rest.rstrip(")")  # "- (modulo 2^32: ...)": the parenthesis only
+        if part and part not in parts:
+            parts.append(part)
+    # "node 15: align scales, node 15: align binary point": the node once
+    out: list[str] = []
+    for part in parts:
+        node, sep, what = part.partition(": ")
+        if sep and out and out[-1].startswith(node + ": "):
+            out[-1] += f", {what}"
+        else:
+            out.append(part)
+    return ", ".join(out)
+
+
+def _constants(ir: BlockIR, names: _Names) -> list[dict[str, Any]]:
+    """The named constants of a module's mulc ops: #define and its comment."""
+    out = []
+    for k in ir.constants:
+        ctype = "int16_t" if k.bits == 16 else "int32_t"
+        value = k.raw / 2.0**k.frac
+        out.append({
+            "name": names.const(k.name),
+            "literal": f"({c_literal(k.raw, ctype)})",
+            "doc": textwrap.wrap(
+                f"{names.const(k.name)} = {k.raw} / 2^{k.frac} = {value:.9g} ({ctype}, {k.frac} "
+                f"fractional bits), for {k.formula} = {k.exact:.9g}: {k.origin}.", 88),
+        })
+    return out
 
 
 def _clamp(d: dict[str, Any], sat: bool, work: str, tlo: int, thi: int) -> None:
@@ -192,8 +244,8 @@ def _field(s: Signal) -> dict[str, str]:
     return {"ctype": s.ctype, "name": s.name, "doc": doc}
 
 
-def _ops_data(ir: BlockIR) -> list[dict[str, Any]]:
-    names = _Names(ir)
+def _ops_data(ir: BlockIR, prefix: str) -> list[dict[str, Any]]:
+    names = _Names(ir, prefix)
     types: dict[str, str] = {}
     ops: list[dict[str, Any]] = []
     for op in ir.ops:
@@ -295,7 +347,8 @@ def _module_data(stem: str, ir: BlockIR, source: str) -> dict[str, Any]:
         "signature": signature,
         "call_args": call_args,
         "step_doc": _step_doc(ir),
-        "ops": _ops_data(ir),
+        "ops": _ops_data(ir, prefix),
+        "constants": _constants(ir, _Names(ir, prefix)),
         "state_updates": list(ir.state_pairs),
         "uses_kernels": bool(ir.kernels),
     }

@@ -1,6 +1,6 @@
 """Bit-exact Python twin of the fixed-point helpers in ``inc_fixmath.h``.
 
-Every ``inc_<name>`` helper of ``templates/c/inc_fixmath.h.j2`` has a twin
+Every ``inc_<name>`` helper of ``codegen/runtime/inc_fixmath.h`` has a twin
 ``<name>`` here that returns the same integer for every argument the C
 accepts (ARCHITECTURE.md, "Fixed-point rules"). The twins are written from
 the mathematical definition stated in the C comment (floor, round half up,

@@ -26,7 +26,7 @@ from inclino.models.system import FreeParameter, Instance, Source, design_range
 from .errors import CodegenError
 from .fmt import CTYPE_BITS, Fmt, best_exp
 from .graph import Graph, build
-from .ir import BlockIR, Signal
+from .ir import BlockIR, Constant, Signal
 from .lower import Knobs, Lowered, Lowerer, LowererFactory, Val
 
 BAM_DEG = 360.0
@@ -220,8 +220,9 @@ def _meets(ctx: _Ctx, bounds: dict[str, float]) -> list[str]:
 
 def lowerer_factory(inst: Instance, graph: Graph) -> LowererFactory:
     """The Lowerer settings that follow from the instance (its graph, operating bounds)."""
+    coefs = tuple((c.name, c.value, c.origin) for c in inst.block.coefficients)
     return LowererFactory(inst.name, graph, inst.atan2_min_radius,
-                          inst.block.runs == "per_batch", inst.sqrt_min)
+                          inst.block.runs == "per_batch", inst.sqrt_min, coefs)
 
 
 # --- stage 1: boundary formats ------------------------------------------------------
@@ -491,7 +492,14 @@ def block_ir(search: FormatSearch) -> BlockIR:
         notes=final.notes,
         operating=inst.operating,
         warnings=[w for s in outputs if (w := range_warning(inst.name, s))],
+        constants=_used_constants(final),
     )
+
+
+def _used_constants(low: Lowered) -> list[Constant]:
+    """The constants of the final ops (a fused product keeps its constant)."""
+    used = {op.const for op in low.ops if op.const}
+    return [k for k in low.constants if k.name in used]
 
 
 def lower_instance(

@@ -33,6 +33,7 @@ from .share import SharedStep, shared_steps
 GENERATOR_VERSION = inclino.__version__
 DEFAULT_OUT = inclino.REPO_ROOT / "generated"
 #: folders whose sources enter the manifest's input hash: what generation reads
+#: (codegen/ holds the verbatim runtime, codegen/runtime/)
 _HASHED = ("models", "codegen", "templates/c")
 
 
@@ -49,7 +50,8 @@ def inputs_hash(design: Design) -> str:
     root = inclino.REPO_ROOT
     for folder in _HASHED:
         for p in sorted((root / folder).rglob("*")):
-            if p.is_file() and p.suffix in (".py", ".j2", ".toml") and "tests" not in p.parts:
+            if p.is_file() and p.suffix in (".py", ".j2", ".toml", ".h", ".c") \
+                    and "tests" not in p.parts:
                 h.update(p.relative_to(root).as_posix().encode())
                 h.update(p.read_bytes())
     return h.hexdigest()
@@ -179,6 +181,7 @@ def manifest(design: Design, irs: list[BlockIR], insts: list[Instance],
         },
         "error_horizon_s": design.operating.error_horizon_s,
         "range_margin": design.codegen.range_margin,
+        "runtime_sha256": kernels.runtime_hashes(),
         "warnings": [w for ir in irs for w in ir.warnings],
         "kernels": {
             "atan2_bam16_error_deg": kernels.ATAN2_BAM16_ERROR_BOUND_DEG,

@@ -68,6 +68,21 @@ class Op:
     imm: tuple[int, ...] = ()
     modular: bool = False
     note: str = ""  # what the op computes, in model terms (for the C comment)
+    const: str = ""  # mulc: the name of its constant (BlockIR.constants)
+
+
+@dataclass(frozen=True)
+class Constant:
+    """The integer constant of a ``mulc``: raw value, format, the real value it stands
+    for and where that comes from (the block's coefficients and the LSBs it joins)."""
+
+    name: str  # "b0", "k1": the C name is INC_<MODULE>_<NAME>
+    raw: int
+    bits: int  # 16 or 32 (int16_t / int32_t)
+    frac: int  # raw / 2**frac is the real value
+    exact: float  # the value the raw one rounds
+    formula: str  # exact as model constants times the LSB ratio it joins
+    origin: str  # the op's purpose and the coefficients' origins
 
 
 @dataclass(frozen=True)
@@ -112,6 +127,7 @@ class BlockIR:
     notes: list[str] = field(default_factory=list)
     operating: str = ""
     warnings: list[str] = field(default_factory=list)
+    constants: list[Constant] = field(default_factory=list)
 
     def signal(self, name: str) -> Signal:
         for s in (*self.inputs, *self.params, *self.states, *self.outputs):

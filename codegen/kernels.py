@@ -33,8 +33,10 @@ with a stated error bound and a bit-exact twin):
 
 from __future__ import annotations
 
+import hashlib
 import math
 from fractions import Fraction
+from pathlib import Path
 from typing import Any
 
 import jinja2
@@ -355,11 +357,14 @@ def hypot16(a: int, b: int) -> int:
 # Rendering
 # ---------------------------------------------------------------------------
 
+#: the kernels' templates: their tables and bounds are computed here
 RUNTIME_TEMPLATES = {
-    "inc_fixmath.h": "c/inc_fixmath.h.j2",
     "inc_kernels.h": "c/inc_kernels.h.j2",
     "inc_kernels.c": "c/inc_kernels.c.j2",
 }
+#: static runtime sources, copied into generated/ byte for byte
+RUNTIME_DIR = Path(__file__).resolve().parent / "runtime"
+RUNTIME_FILES = ("inc_fixmath.h",)
 
 
 def _fmt_deg(value: float) -> str:
@@ -402,11 +407,23 @@ def _environment() -> jinja2.Environment:
     )
 
 
+def static_runtime() -> dict[str, str]:
+    """The verbatim runtime files (codegen/runtime/): file name -> text."""
+    return {name: (RUNTIME_DIR / name).read_text(encoding="utf-8") for name in RUNTIME_FILES}
+
+
+def runtime_hashes() -> dict[str, str]:
+    """sha256 of every verbatim runtime file, for the manifest."""
+    return {name: hashlib.sha256(text.encode()).hexdigest()
+            for name, text in static_runtime().items()}
+
+
 def render_runtime(generator_version: str) -> dict[str, str]:
-    """The rendered runtime: file name -> text of inc_fixmath.h, inc_kernels.h, inc_kernels.c."""
+    """The runtime: inc_fixmath.h copied, inc_kernels.h and inc_kernels.c rendered."""
     env = _environment()
     context = {**runtime_context(), "generator_version": generator_version}
-    return {
+    rendered = {
         name: env.get_template(template).render(**context)
         for name, template in RUNTIME_TEMPLATES.items()
     }
+    return static_runtime() | rendered

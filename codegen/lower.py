@@ -24,7 +24,7 @@ from . import kernels
 from .errors import CodegenError
 from .fmt import Fmt, best_exp, container_range, fits, normalise_scale, smallest_container
 from .graph import Graph, Node, live_nodes
-from .ir import Op, Signal
+from .ir import Constant, Op, Signal
 
 TWO_PI = 2.0 * math.pi
 
@@ -94,6 +94,7 @@ class Lowered:
     outputs: dict[str, Val]
     kernels: set[str]
     notes: list[str]
+    constants: list[Constant] = field(default_factory=list)
 
 
 @dataclass(frozen=True)
@@ -108,6 +109,8 @@ class LowererFactory:
     atan2_radius: tuple[float, ...]
     allow_division: bool
     sqrt_min: tuple[float, ...] = ()
+    #: the block's named constants: (name, value, origin)
+    coefficients: tuple[tuple[str, float, str], ...] = ()
 
     def make(
         self,
@@ -117,7 +120,8 @@ class LowererFactory:
         boundary_err: dict[str, float] | None = None,
     ) -> Lowerer:
         return Lowerer(self.instance, self.graph, boundary, boundary_err or {}, out_specs or {},
-                       knobs, self.atan2_radius, self.allow_division, self.sqrt_min)
+                       knobs, self.atan2_radius, self.allow_division, self.sqrt_min,
+                       self.coefficients)
 
 
 class Lowerer:
@@ -134,6 +138,7 @@ class Lowerer:
         atan2_radius: tuple[float, ...],
         allow_division: bool,
         sqrt_min: tuple[float, ...] = (),
+        coefficients: tuple[tuple[str, float, str], ...] = (),
     ) -> None:
         self.inst = instance
         self.g = graph
@@ -155,6 +160,10 @@ class Lowerer:
         #: conv result -> the product it requantises, where one rounded shift may replace
         #: both (see :func:`fuse_requantisations`)
         self.fusable: dict[str, str] = {}
+        self.coefficients = coefficients
+        #: base -> (the base it came from, the model constant multiplied into it)
+        self.base_from: dict[float, tuple[float, float]] = {}
+        self.constants: list[Constant] = []
 
     # --- helpers ------------------------------------------------------------
     def where(self, node: Node) -> str:
@@ -297,6 +306,7 @@ class Lowerer:
         # the rounded constant is a relative error c_err / c of the value
         err = v.err + 0.5 * fmt.scale
         rel = v.rel + c_err / abs(c)
+        const = self.name_constant(v.fmt, fmt, c, c_raw, cbits, n, note)
         var = self.emit(
             "mulc",
             fmt,
@@ -304,7 +314,44 @@ class Lowerer:
             (c_raw, cbits, n, int(saturate)),
             note=note or f"x {c:.9g} to {fmt.describe()}",
         )
+        self.ops[-1] = replace(self.ops[-1], const=const.name)
         return Val(var, fmt, lo, hi, v.lo, v.hi, err, rel=rel)
+
+    def _factors(self, base: float) -> tuple[list[float], float]:
+        """The model constants multiplied into ``base``, and the base before them."""
+        factors: list[float] = []
+        while base in self.base_from and len(factors) < 16:
+            base, c = self.base_from[base]
+            factors.insert(0, c)
+        return factors, base
+
+    def _coefficient(self, value: float, taken: set[str]) -> tuple[str, str] | None:
+        """The block's coefficient of this value (the first one not yet named)."""
+        hits = [(n, o) for n, v, o in self.coefficients if math.isclose(v, value, rel_tol=1e-9)]
+        free = [h for h in hits if h[0] not in taken]
+        return (free or hits or [None])[0]
+
+    def name_constant(self, src: Fmt, dst: Fmt, c: float, c_raw: int, cbits: int, n: int,
+                      note: str) -> Constant:
+        """The constant of a rescale from ``src`` to ``dst`` (c = src.scale / dst.scale),
+        named after the block coefficient it carries, with its origin in words."""
+        taken = {k.name for k in self.constants}
+        num, _ = self._factors(src.base)
+        den, _ = self._factors(dst.base)
+        found = [self._coefficient(f, taken) for f in num]
+        spelled = [f[0] if f else f"{v:.9g}" for f, v in zip(found, num, strict=True)]
+        dspelled = [(self._coefficient(f, set()) or (f"{f:.9g}",))[0] for f in den]
+        formula = " x ".join([*spelled, f"{src.scale / math.prod(num):.9g}"])
+        formula += " / (" + " x ".join([*dspelled, f"{dst.scale / math.prod(den):.9g}"]) + ")"
+        names = [f[0] for f in found if f is not None]
+        name = "_".join(names) if names else f"k{len(self.constants)}"
+        if name in taken:
+            name = f"{name}_{len(self.constants)}"
+        words = [f"{f[0]} = {v:.9g}, {f[1]}" for f, v in zip(found, num, strict=True) if f]
+        origin = "; ".join([note or "rescale", *words])
+        const = Constant(name, c_raw, cbits, n, c, formula, origin)
+        self.constants.append(const)
+        return const
 
     def to_bits(self, v: Val, bits: int, note: str) -> Val:
         """Narrow ``v`` to a ``bits`` container at the finest exp its range allows."""
@@ -351,7 +398,7 @@ class Lowerer:
         for name, nid in self.g.outputs.items():
             outs[name] = self.store(name, self.vals[nid])
         return Lowered(fuse_requantisations(self.ops, self.fusable), outs, self.kernels,
-                       self.notes)
+                       self.notes, self.constants)
 
     def node(self, node: Node) -> Val:
         op = node.op
@@ -589,6 +636,8 @@ class Lowerer:
                 c = -c
             assert x.fmt is not None
             base, dexp = normalise_scale(x.fmt.base * c)
+            if base != x.fmt.base:
+                self.base_from.setdefault(base, (x.fmt.base, c))
             fmt = Fmt(x.fmt.bits, x.fmt.signed, base, x.fmt.exp + dexp)
             return Val(
                 x.var,
@@ -947,7 +996,7 @@ def fuse_requantisations(ops: list[Op], fusable: dict[str, str]) -> list[Op]:
             n2, sat2 = op.imm
             *head, n1, _sat1 = src.imm
             op = Op(src.kind, op.dst, op.ctype, src.args, (*head, n1 + n2, sat2),
-                    note=f"{src.note}, {op.note}")
+                    note=f"{src.note}, {op.note}", const=src.const)
             drop.add(src.dst)
         out.append(op)
     return [op for op in out if op.dst not in drop]

@@ -13,69 +13,40 @@
 /* Model block `accel_calibrate_apply` (1.5): accelerometer offsets and per-axis scales applied (six-position calibration). */
 void inc_accel_calibrate_step(const inc_accel_calibrate_params_t *params, const inc_accel_calibrate_in_t *in, inc_accel_calibrate_out_t *out)
 {
-    /* ax_cnt */
     const int16_t t0 = in->ax_cnt;
-
-    /* offset_x_cnt */
     const int16_t t1 = params->offset_x_cnt;
 
     /* node 2: align binary point */
     const int32_t t2 = inc_lsl32((int32_t)t0, 2u);
-
-    /* - */
     const int32_t t3 = (int32_t)((int32_t)t2 - (int32_t)t1);
-
-    /* scale_x */
     const uint16_t t4 = params->scale_x;
-
-    /* ay_cnt */
     const int16_t t6 = in->ay_cnt;
-
-    /* offset_y_cnt */
     const int16_t t7 = params->offset_y_cnt;
 
     /* node 7: align binary point */
     const int32_t t8 = inc_lsl32((int32_t)t6, 2u);
-
-    /* - */
     const int32_t t9 = (int32_t)((int32_t)t8 - (int32_t)t7);
-
-    /* scale_y */
     const uint16_t t10 = params->scale_y;
-
-    /* az_cnt */
     const int16_t t12 = in->az_cnt;
-
-    /* offset_z_cnt */
     const int16_t t13 = params->offset_z_cnt;
 
     /* node 12: align binary point */
     const int32_t t14 = inc_lsl32((int32_t)t12, 2u);
-
-    /* - */
     const int32_t t15 = (int32_t)((int32_t)t14 - (int32_t)t13);
-
-    /* scale_z */
     const uint16_t t16 = params->scale_z;
 
-    /* *, output ax_cal_cnt to int16_t sQ15.0 */
+    /* output ax_cal_cnt to int16_t sQ15.0 */
     const int32_t t18_w = inc_mul32xu16_rshift_round((int32_t)t3, t4, 17u);
     const int16_t t18 = (int16_t)(t18_w < INT32_C(-32768) ? INT32_C(-32768) : (t18_w > INT32_C(32767) ? INT32_C(32767) : t18_w));
-
-    /* ax_cal_cnt */
     out->ax_cal_cnt = t18;
 
-    /* *, output ay_cal_cnt to int16_t sQ15.0 */
+    /* output ay_cal_cnt to int16_t sQ15.0 */
     const int32_t t19_w = inc_mul32xu16_rshift_round((int32_t)t9, t10, 17u);
     const int16_t t19 = (int16_t)(t19_w < INT32_C(-32768) ? INT32_C(-32768) : (t19_w > INT32_C(32767) ? INT32_C(32767) : t19_w));
-
-    /* ay_cal_cnt */
     out->ay_cal_cnt = t19;
 
-    /* *, output az_cal_cnt to int16_t sQ15.0 */
+    /* output az_cal_cnt to int16_t sQ15.0 */
     const int32_t t20_w = inc_mul32xu16_rshift_round((int32_t)t15, t16, 17u);
     const int16_t t20 = (int16_t)(t20_w < INT32_C(-32768) ? INT32_C(-32768) : (t20_w > INT32_C(32767) ? INT32_C(32767) : t20_w));
-
-    /* az_cal_cnt */
     out->az_cal_cnt = t20;
 }

@@ -13,60 +13,37 @@
 /* Model block `accel_offset_apply` (1.5): accelerometer offset correction cal = new - offset. */
 void inc_accel_offset_apply_step(const inc_accel_offset_apply_params_t *params, const inc_accel_offset_apply_in_t *in, inc_accel_offset_apply_out_t *out)
 {
-    /* ax_cnt */
     const int16_t t0 = in->ax_cnt;
-
-    /* ax_offset_cnt */
     const int16_t t1 = params->ax_offset_cnt;
 
     /* node 2: align binary point */
     const int32_t t2 = inc_lsl32((int32_t)t0, 2u);
-
-    /* - */
     const int32_t t3 = (int32_t)((int32_t)t2 - (int32_t)t1);
-
-    /* ay_cnt */
     const int16_t t4 = in->ay_cnt;
-
-    /* ay_offset_cnt */
     const int16_t t5 = params->ay_offset_cnt;
 
     /* node 5: align binary point */
     const int32_t t6 = inc_lsl32((int32_t)t4, 2u);
-
-    /* - */
     const int32_t t7 = (int32_t)((int32_t)t6 - (int32_t)t5);
-
-    /* az_cnt */
     const int16_t t8 = in->az_cnt;
-
-    /* az_offset_cnt */
     const int16_t t9 = params->az_offset_cnt;
 
     /* node 8: align binary point */
     const int32_t t10 = inc_lsl32((int32_t)t8, 2u);
-
-    /* - */
     const int32_t t11 = (int32_t)((int32_t)t10 - (int32_t)t9);
 
     /* output ax_cal_cnt to int16_t sQ15.0 */
     const int32_t t12_w = inc_shift_round32((int32_t)t3, 2);
     const int16_t t12 = (int16_t)(t12_w < INT32_C(-32768) ? INT32_C(-32768) : (t12_w > INT32_C(32767) ? INT32_C(32767) : t12_w));
-
-    /* ax_cal_cnt */
     out->ax_cal_cnt = t12;
 
     /* output ay_cal_cnt to int16_t sQ15.0 */
     const int32_t t13_w = inc_shift_round32((int32_t)t7, 2);
     const int16_t t13 = (int16_t)(t13_w < INT32_C(-32768) ? INT32_C(-32768) : (t13_w > INT32_C(32767) ? INT32_C(32767) : t13_w));
-
-    /* ay_cal_cnt */
     out->ay_cal_cnt = t13;
 
     /* output az_cal_cnt to int16_t sQ15.0 */
     const int32_t t14_w = inc_shift_round32((int32_t)t11, 2);
     const int16_t t14 = (int16_t)(t14_w < INT32_C(-32768) ? INT32_C(-32768) : (t14_w > INT32_C(32767) ? INT32_C(32767) : t14_w));
-
-    /* az_cal_cnt */
     out->az_cal_cnt = t14;
 }

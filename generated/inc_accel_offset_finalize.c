@@ -13,10 +13,7 @@
 /* Model block `accel_offset_finalize` (1.4): accelerometer offsets = mean at rest, z less 1 g. */
 void inc_accel_offset_finalize_step(const inc_accel_offset_finalize_in_t *in, inc_accel_offset_finalize_out_t *out)
 {
-    /* sum_x_cnt */
     const int32_t t0 = in->sum_x_cnt;
-
-    /* n */
     const uint16_t t1 = in->n;
 
     /* 1 LSB */
@@ -24,12 +21,8 @@ void inc_accel_offset_finalize_step(const inc_accel_offset_finalize_in_t *in, in
 
     /* denominator at least 1 LSB (division guard) */
     const uint16_t t3 = (uint16_t)t1 > (uint16_t)t2 ? (uint16_t)t1 : (uint16_t)t2;
-
-    /* / */
     /* division by a non-constant: a per-batch block (runs once per calibration) */
     const int32_t t4 = inc_div_round32(inc_lsl32((int32_t)t0, 6u), (int32_t)t3);
-
-    /* sum_y_cnt */
     const int32_t t5 = in->sum_y_cnt;
 
     /* 1 LSB */
@@ -37,12 +30,8 @@ void inc_accel_offset_finalize_step(const inc_accel_offset_finalize_in_t *in, in
 
     /* denominator at least 1 LSB (division guard) */
     const uint16_t t7 = (uint16_t)t1 > (uint16_t)t6 ? (uint16_t)t1 : (uint16_t)t6;
-
-    /* / */
     /* division by a non-constant: a per-batch block (runs once per calibration) */
     const int32_t t8 = inc_div_round32(inc_lsl32((int32_t)t5, 6u), (int32_t)t7);
-
-    /* sum_z_cnt */
     const int32_t t9 = in->sum_z_cnt;
 
     /* 1 LSB */
@@ -50,15 +39,11 @@ void inc_accel_offset_finalize_step(const inc_accel_offset_finalize_in_t *in, in
 
     /* denominator at least 1 LSB (division guard) */
     const uint16_t t11 = (uint16_t)t1 > (uint16_t)t10 ? (uint16_t)t1 : (uint16_t)t10;
-
-    /* / */
     /* division by a non-constant: a per-batch block (runs once per calibration) */
     const int32_t t12 = inc_div_round32(inc_lsl32((int32_t)t9, 6u), (int32_t)t11);
 
     /* 16384 */
     const int32_t t13 = INT32_C(1048576);
-
-    /* - */
     const int32_t t14 = (int32_t)((int32_t)t12 - (int32_t)t13);
 
     /* output ax_offset_cnt to int16_t sQ13.2 */
@@ -67,8 +52,6 @@ void inc_accel_offset_finalize_step(const inc_accel_offset_finalize_in_t *in, in
 
     /* saturate to the design range of ax_offset_cnt */
     const int16_t t16 = (int16_t)(t15 < (int16_t)-16384 ? (int16_t)-16384 : (t15 > (int16_t)16384 ? (int16_t)16384 : t15));
-
-    /* ax_offset_cnt */
     out->ax_offset_cnt = t16;
 
     /* output ay_offset_cnt to int16_t sQ13.2 */
@@ -77,8 +60,6 @@ void inc_accel_offset_finalize_step(const inc_accel_offset_finalize_in_t *in, in
 
     /* saturate to the design range of ay_offset_cnt */
     const int16_t t18 = (int16_t)(t17 < (int16_t)-16384 ? (int16_t)-16384 : (t17 > (int16_t)16384 ? (int16_t)16384 : t17));
-
-    /* ay_offset_cnt */
     out->ay_offset_cnt = t18;
 
     /* output az_offset_cnt to int16_t sQ13.2 */
@@ -87,7 +68,5 @@ void inc_accel_offset_finalize_step(const inc_accel_offset_finalize_in_t *in, in
 
     /* saturate to the design range of az_offset_cnt */
     const int16_t t20 = (int16_t)(t19 < (int16_t)-16384 ? (int16_t)-16384 : (t19 > (int16_t)16384 ? (int16_t)16384 : t19));
-
-    /* az_offset_cnt */
     out->az_offset_cnt = t20;
 }

@@ -14,22 +14,11 @@
 /* Model block `attitude` (2.5) (2.6) (2.7): roll, pitch and tilt from the calibrated accelerometer (tilt 0..180 deg). */
 void inc_attitude_step(const inc_attitude_in_t *in, inc_attitude_out_t *out)
 {
-    /* ax_cnt */
     const int16_t t0 = in->ax_cnt;
-
-    /* ay_cnt */
     const int16_t t1 = in->ay_cnt;
-
-    /* * */
     const int32_t t2 = inc_mul16x16(t1, t1);
-
-    /* az_cnt */
     const int16_t t3 = in->az_cnt;
-
-    /* * */
     const int32_t t4 = inc_mul16x16(t3, t3);
-
-    /* + */
     const uint32_t t5 = (uint32_t)((uint32_t)t2 + (uint32_t)t4);
 
     /* sqrt (floor) */
@@ -46,11 +35,7 @@ void inc_attitude_step(const inc_attitude_in_t *in, inc_attitude_out_t *out)
 
     /* as a signed angle */
     const int16_t t10 = inc_bam16_to_signed((uint16_t)(uint32_t)t9);
-
-    /* * */
     const int32_t t11 = inc_mul16x16(t0, t0);
-
-    /* + */
     const uint32_t t12 = (uint32_t)((uint32_t)t11 + (uint32_t)t4);
 
     /* sqrt (floor) */
@@ -67,8 +52,6 @@ void inc_attitude_step(const inc_attitude_in_t *in, inc_attitude_out_t *out)
 
     /* as a signed angle */
     const int16_t t17 = inc_bam16_to_signed((uint16_t)(uint32_t)t16);
-
-    /* + */
     const uint32_t t18 = (uint32_t)((uint32_t)t11 + (uint32_t)t2);
 
     /* sqrt (floor) */
@@ -82,13 +65,7 @@ void inc_attitude_step(const inc_attitude_in_t *in, inc_attitude_out_t *out)
 
     /* atan2 -> binary angle */
     const uint16_t t22 = inc_atan2_bam16((int32_t)t20, (int32_t)t21);
-
-    /* roll_deg */
     out->roll_deg = t10;
-
-    /* pitch_deg */
     out->pitch_deg = t17;
-
-    /* tilt_deg */
     out->tilt_deg = t22;
 }

@@ -13,78 +13,49 @@
 /* Model block `mag_calibrate_apply` (1.12) (1.22): hard-iron and per-axis soft-iron correction (new - offset) * scale. */
 void inc_bm_calibrate_step(const inc_bm_calibrate_params_t *params, const inc_bm_calibrate_in_t *in, inc_bm_calibrate_out_t *out)
 {
-    /* mx_cnt */
     const int16_t t0 = in->mx_cnt;
-
-    /* offset_x_cnt */
     const int16_t t1 = params->offset_x_cnt;
 
     /* node 2: align binary point */
     const int32_t t2 = inc_lsl32((int32_t)t0, 2u);
-
-    /* - */
     const int32_t t3 = (int32_t)((int32_t)t2 - (int32_t)t1);
-
-    /* scale_x */
     const uint16_t t4 = params->scale_x;
-
-    /* my_cnt */
     const int16_t t6 = in->my_cnt;
-
-    /* offset_y_cnt */
     const int16_t t7 = params->offset_y_cnt;
 
     /* node 7: align binary point */
     const int32_t t8 = inc_lsl32((int32_t)t6, 2u);
-
-    /* - */
     const int32_t t9 = (int32_t)((int32_t)t8 - (int32_t)t7);
-
-    /* scale_y */
     const uint16_t t10 = params->scale_y;
-
-    /* mz_cnt */
     const int16_t t12 = in->mz_cnt;
-
-    /* offset_z_cnt */
     const int16_t t13 = params->offset_z_cnt;
 
     /* node 12: align binary point */
     const int32_t t14 = inc_lsl32((int32_t)t12, 2u);
-
-    /* - */
     const int32_t t15 = (int32_t)((int32_t)t14 - (int32_t)t13);
-
-    /* scale_z */
     const uint16_t t16 = params->scale_z;
 
-    /* *, output mx_cal_cnt to int16_t sQ14.1 */
+    /* output mx_cal_cnt to int16_t sQ14.1 */
     const int32_t t18_w = inc_mul32xu16_rshift_round((int32_t)t3, t4, 14u);
     const int16_t t18 = (int16_t)(t18_w < INT32_C(-32768) ? INT32_C(-32768) : (t18_w > INT32_C(32767) ? INT32_C(32767) : t18_w));
 
     /* saturate to the design range of mx_cal_cnt */
     const int16_t t19 = (int16_t)(t18 < (int16_t)-16384 ? (int16_t)-16384 : (t18 > (int16_t)16384 ? (int16_t)16384 : t18));
-
-    /* mx_cal_cnt */
     out->mx_cal_cnt = t19;
 
-    /* *, output my_cal_cnt to int16_t sQ14.1 */
+    /* output my_cal_cnt to int16_t sQ14.1 */
     const int32_t t20_w = inc_mul32xu16_rshift_round((int32_t)t9, t10, 14u);
     const int16_t t20 = (int16_t)(t20_w < INT32_C(-32768) ? INT32_C(-32768) : (t20_w > INT32_C(32767) ? INT32_C(32767) : t20_w));
 
     /* saturate to the design range of my_cal_cnt */
     const int16_t t21 = (int16_t)(t20 < (int16_t)-16384 ? (int16_t)-16384 : (t20 > (int16_t)16384 ? (int16_t)16384 : t20));
-
-    /* my_cal_cnt */
     out->my_cal_cnt = t21;
 
-    /* *, output mz_cal_cnt to int16_t sQ14.1 */
+    /* output mz_cal_cnt to int16_t sQ14.1 */
     const int32_t t22_w = inc_mul32xu16_rshift_round((int32_t)t15, t16, 14u);
     const int16_t t22 = (int16_t)(t22_w < INT32_C(-32768) ? INT32_C(-32768) : (t22_w > INT32_C(32767) ? INT32_C(32767) : t22_w));
 
     /* saturate to the design range of mz_cal_cnt */
     const int16_t t23 = (int16_t)(t22 < (int16_t)-16384 ? (int16_t)-16384 : (t22 > (int16_t)16384 ? (int16_t)16384 : t22));
-
-    /* mz_cal_cnt */
     out->mz_cal_cnt = t23;
 }

@@ -13,130 +13,77 @@
 /* Model block `mag_calibrate_matrix_apply` (1.12) (1.18) (1.22): hard-iron and soft-iron matrix correction W (m - c). */
 void inc_bm_calibrate_matrix_step(const inc_bm_calibrate_matrix_params_t *params, const inc_bm_calibrate_matrix_in_t *in, inc_bm_calibrate_matrix_out_t *out)
 {
-    /* w_00 */
     const int16_t t0 = params->w_00;
-
-    /* mx_cnt */
     const int16_t t1 = in->mx_cnt;
-
-    /* c_x_cnt */
     const int16_t t2 = params->c_x_cnt;
 
     /* node 3: align binary point */
     const int32_t t3 = inc_lsl32((int32_t)t1, 3u);
-
-    /* - */
     const int32_t t4 = (int32_t)((int32_t)t3 - (int32_t)t2);
 
     /* node 4: operand to 16 bits */
     const int16_t t5 = (int16_t)(inc_shift_round32((int32_t)t4, 2));
-
-    /* * */
     const int32_t t6 = inc_mul16x16(t0, t5);
-
-    /* w_01 */
     const int16_t t7 = params->w_01;
-
-    /* my_cnt */
     const int16_t t8 = in->my_cnt;
-
-    /* c_y_cnt */
     const int16_t t9 = params->c_y_cnt;
 
     /* node 8: align binary point */
     const int32_t t10 = inc_lsl32((int32_t)t8, 3u);
-
-    /* - */
     const int32_t t11 = (int32_t)((int32_t)t10 - (int32_t)t9);
 
     /* node 10: align binary point */
     const int32_t t13 = inc_lsl32((int32_t)t6, 1u);
 
-    /* *, node 10: align binary point */
+    /* node 10: align binary point */
     const int32_t t14 = inc_mul32x16_rshift_round((int32_t)t11, t7, 1u);
-
-    /* + */
     const int32_t t15 = (int32_t)((int32_t)t13 + (int32_t)t14);
-
-    /* w_02 */
     const int16_t t16 = params->w_02;
-
-    /* mz_cnt */
     const int16_t t17 = in->mz_cnt;
-
-    /* c_z_cnt */
     const int16_t t18 = params->c_z_cnt;
 
     /* node 14: align binary point */
     const int32_t t19 = inc_lsl32((int32_t)t17, 3u);
-
-    /* - */
     const int32_t t20 = (int32_t)((int32_t)t19 - (int32_t)t18);
 
-    /* *, node 16: align binary point */
+    /* node 16: align binary point */
     const int32_t t22 = inc_mul32x16_rshift_round((int32_t)t20, t16, 1u);
-
-    /* + */
     const int32_t t23 = (int32_t)((int32_t)t15 + (int32_t)t22);
-
-    /* w_10 */
     const int16_t t24 = params->w_10;
 
     /* node 18: operand to 16 bits */
     const int16_t t25 = (int16_t)(inc_shift_round32((int32_t)t4, 2));
-
-    /* * */
     const int32_t t26 = inc_mul16x16(t24, t25);
-
-    /* w_11 */
     const int16_t t27 = params->w_11;
 
     /* node 21: align binary point */
     const int32_t t29 = inc_lsl32((int32_t)t26, 1u);
 
-    /* *, node 21: align binary point */
+    /* node 21: align binary point */
     const int32_t t30 = inc_mul32x16_rshift_round((int32_t)t11, t27, 1u);
-
-    /* + */
     const int32_t t31 = (int32_t)((int32_t)t29 + (int32_t)t30);
-
-    /* w_12 */
     const int16_t t32 = params->w_12;
 
-    /* *, node 24: align binary point */
+    /* node 24: align binary point */
     const int32_t t34 = inc_mul32x16_rshift_round((int32_t)t20, t32, 1u);
-
-    /* + */
     const int32_t t35 = (int32_t)((int32_t)t31 + (int32_t)t34);
-
-    /* w_20 */
     const int16_t t36 = params->w_20;
 
     /* node 26: operand to 16 bits */
     const int16_t t37 = (int16_t)(inc_shift_round32((int32_t)t4, 2));
-
-    /* * */
     const int32_t t38 = inc_mul16x16(t36, t37);
-
-    /* w_21 */
     const int16_t t39 = params->w_21;
 
     /* node 29: align binary point */
     const int32_t t41 = inc_lsl32((int32_t)t38, 1u);
 
-    /* *, node 29: align binary point */
+    /* node 29: align binary point */
     const int32_t t42 = inc_mul32x16_rshift_round((int32_t)t11, t39, 1u);
-
-    /* + */
     const int32_t t43 = (int32_t)((int32_t)t41 + (int32_t)t42);
-
-    /* w_22 */
     const int16_t t44 = params->w_22;
 
-    /* *, node 32: align binary point */
+    /* node 32: align binary point */
     const int32_t t46 = inc_mul32x16_rshift_round((int32_t)t20, t44, 1u);
-
-    /* + */
     const int32_t t47 = (int32_t)((int32_t)t43 + (int32_t)t46);
 
     /* output mx_cal_cnt to int16_t sQ14.1 */
@@ -145,8 +92,6 @@ void inc_bm_calibrate_matrix_step(const inc_bm_calibrate_matrix_params_t *params
 
     /* saturate to the design range of mx_cal_cnt */
     const int16_t t49 = (int16_t)(t48 < (int16_t)-16384 ? (int16_t)-16384 : (t48 > (int16_t)16384 ? (int16_t)16384 : t48));
-
-    /* mx_cal_cnt */
     out->mx_cal_cnt = t49;
 
     /* output my_cal_cnt to int16_t sQ14.1 */
@@ -155,8 +100,6 @@ void inc_bm_calibrate_matrix_step(const inc_bm_calibrate_matrix_params_t *params
 
     /* saturate to the design range of my_cal_cnt */
     const int16_t t51 = (int16_t)(t50 < (int16_t)-16384 ? (int16_t)-16384 : (t50 > (int16_t)16384 ? (int16_t)16384 : t50));
-
-    /* my_cal_cnt */
     out->my_cal_cnt = t51;
 
     /* output mz_cal_cnt to int16_t sQ14.1 */
@@ -165,7 +108,5 @@ void inc_bm_calibrate_matrix_step(const inc_bm_calibrate_matrix_params_t *params
 
     /* saturate to the design range of mz_cal_cnt */
     const int16_t t53 = (int16_t)(t52 < (int16_t)-16384 ? (int16_t)-16384 : (t52 > (int16_t)16384 ? (int16_t)16384 : t52));
-
-    /* mz_cal_cnt */
     out->mz_cal_cnt = t53;
 }

@@ -23,67 +23,26 @@ void inc_bm_minmax_init(inc_bm_minmax_state_t *state)
 /* Model block `mag_minmax_accumulate` (1.11) (1.19): running per-axis min and max of magnetometer samples over a turn. */
 void inc_bm_minmax_step(inc_bm_minmax_state_t *state, const inc_bm_minmax_in_t *in, inc_bm_minmax_out_t *out)
 {
-    /* min_x_cnt_prev */
     const int16_t t0 = state->min_x_cnt;
-
-    /* mx_cnt */
     const int16_t t1 = in->mx_cnt;
-
-    /* fmin */
     const int16_t t2 = (int16_t)t0 < (int16_t)t1 ? (int16_t)t0 : (int16_t)t1;
-
-    /* min_y_cnt_prev */
     const int16_t t3 = state->min_y_cnt;
-
-    /* my_cnt */
     const int16_t t4 = in->my_cnt;
-
-    /* fmin */
     const int16_t t5 = (int16_t)t3 < (int16_t)t4 ? (int16_t)t3 : (int16_t)t4;
-
-    /* min_z_cnt_prev */
     const int16_t t6 = state->min_z_cnt;
-
-    /* mz_cnt */
     const int16_t t7 = in->mz_cnt;
-
-    /* fmin */
     const int16_t t8 = (int16_t)t6 < (int16_t)t7 ? (int16_t)t6 : (int16_t)t7;
-
-    /* max_x_cnt_prev */
     const int16_t t9 = state->max_x_cnt;
-
-    /* fmax */
     const int16_t t10 = (int16_t)t9 > (int16_t)t1 ? (int16_t)t9 : (int16_t)t1;
-
-    /* max_y_cnt_prev */
     const int16_t t11 = state->max_y_cnt;
-
-    /* fmax */
     const int16_t t12 = (int16_t)t11 > (int16_t)t4 ? (int16_t)t11 : (int16_t)t4;
-
-    /* max_z_cnt_prev */
     const int16_t t13 = state->max_z_cnt;
-
-    /* fmax */
     const int16_t t14 = (int16_t)t13 > (int16_t)t7 ? (int16_t)t13 : (int16_t)t7;
-
-    /* min_x_cnt */
     out->min_x_cnt = t2;
-
-    /* min_y_cnt */
     out->min_y_cnt = t5;
-
-    /* min_z_cnt */
     out->min_z_cnt = t8;
-
-    /* max_x_cnt */
     out->max_x_cnt = t10;
-
-    /* max_y_cnt */
     out->max_y_cnt = t12;
-
-    /* max_z_cnt */
     out->max_z_cnt = t14;
 
     state->min_x_cnt = out->min_x_cnt;

@@ -13,25 +13,12 @@
 /* Model block `mag_soft_iron_finalize_xy` (1.19) (1.20) (1.21): per-axis soft-iron scales avg / delta over x, y. */
 void inc_bm_soft_iron_step(const inc_bm_soft_iron_in_t *in, inc_bm_soft_iron_out_t *out)
 {
-    /* max_x_cnt */
     const int16_t t0 = in->max_x_cnt;
-
-    /* min_x_cnt */
     const int16_t t1 = in->min_x_cnt;
-
-    /* - */
     const int16_t t2 = (int16_t)((int32_t)t0 - (int32_t)t1);
-
-    /* max_y_cnt */
     const int16_t t3 = in->max_y_cnt;
-
-    /* min_y_cnt */
     const int16_t t4 = in->min_y_cnt;
-
-    /* - */
     const int16_t t5 = (int16_t)((int32_t)t3 - (int32_t)t4);
-
-    /* + */
     const int16_t t6 = (int16_t)((int32_t)t2 + (int32_t)t5);
 
     /* 1 LSB */
@@ -39,8 +26,6 @@ void inc_bm_soft_iron_step(const inc_bm_soft_iron_in_t *in, inc_bm_soft_iron_out
 
     /* denominator at least 1 LSB (division guard) */
     const int16_t t8 = (int16_t)t2 > (int16_t)t7 ? (int16_t)t2 : (int16_t)t7;
-
-    /* / */
     /* division by a non-constant: a per-batch block (runs once per calibration) */
     const int32_t t9 = inc_div_round32(inc_lsl32((int32_t)t6, 15u), (int32_t)t8);
 
@@ -49,8 +34,6 @@ void inc_bm_soft_iron_step(const inc_bm_soft_iron_in_t *in, inc_bm_soft_iron_out
 
     /* denominator at least 1 LSB (division guard) */
     const int16_t t11 = (int16_t)t5 > (int16_t)t10 ? (int16_t)t5 : (int16_t)t10;
-
-    /* / */
     /* division by a non-constant: a per-batch block (runs once per calibration) */
     const int32_t t12 = inc_div_round32(inc_lsl32((int32_t)t6, 15u), (int32_t)t11);
 
@@ -60,8 +43,6 @@ void inc_bm_soft_iron_step(const inc_bm_soft_iron_in_t *in, inc_bm_soft_iron_out
 
     /* saturate to the design range of scale_x */
     const uint16_t t14 = (uint16_t)(t13 < (uint16_t)2048u ? (uint16_t)2048u : (t13 > (uint16_t)32768u ? (uint16_t)32768u : t13));
-
-    /* scale_x */
     out->scale_x = t14;
 
     /* output scale_y to uint16_t uQ3.13 */
@@ -70,7 +51,5 @@ void inc_bm_soft_iron_step(const inc_bm_soft_iron_in_t *in, inc_bm_soft_iron_out
 
     /* saturate to the design range of scale_y */
     const uint16_t t16 = (uint16_t)(t15 < (uint16_t)2048u ? (uint16_t)2048u : (t15 > (uint16_t)32768u ? (uint16_t)32768u : t15));
-
-    /* scale_y */
     out->scale_y = t16;
 }

@@ -10,6 +10,24 @@
 
 #include "inc_fixmath.h"
 
+/* The constants of the step: raw value, its format and the real value, and where it
+ * comes from (a product of the block's coefficients and the LSBs it joins). */
+/* INC_COMP_FILTER_B0 = 29632 / 2^15 = 0.904296875 (int16_t, 15 fractional bits), for b0 x
+ * 8.38190317e-08 / (g0 x 2.91198265e-08) = 0.904281674: node 15: align scales; b0 =
+ * 0.0015683328, b0 of the bilinear filter at crossover_hz = 0.05 Hz, dt = 0.01 s
+ * (cf_coefficients, models/complementary.py). */
+#define INC_COMP_FILTER_B0 ((int16_t)29632)
+/* INC_COMP_FILTER_B1 = 29632 / 2^15 = 0.904296875 (int16_t, 15 fractional bits), for b1 x
+ * 8.38190317e-08 / (g0 x 2.91198265e-08) = 0.904281674: node 24: align scales; b1 =
+ * 0.0015683328, b1 of the bilinear filter at crossover_hz = 0.05 Hz, dt = 0.01 s
+ * (cf_coefficients, models/complementary.py). */
+#define INC_COMP_FILTER_B1 ((int16_t)29632)
+/* INC_COMP_FILTER_G0 = 29097 / 2^14 = 1.77593994 (int16_t, 14 fractional bits), for g0 x
+ * 9.31834447e-07 / (2.61934474e-09) = 1.7759652: node 29: align scales; g0 =
+ * 0.00499215834, g0 of the bilinear filter at crossover_hz = 0.05 Hz, dt = 0.01 s
+ * (cf_coefficients, models/complementary.py). */
+#define INC_COMP_FILTER_G0 ((int16_t)29097)
+
 void inc_comp_filter_init(inc_comp_filter_state_t *state)
 {
     state->azimuth_deg = UINT32_C(0); /* 0 deg */
@@ -20,58 +38,43 @@ void inc_comp_filter_init(inc_comp_filter_state_t *state)
 /* Model block `comp_filter` (2.8) (2.9) (2.12): complementary filter, crossover 0.05 Hz, bilinear: b0=0.0015683328 b1=0.0015683328 g0=0.00499215834 g1=0.00499215834. */
 void inc_comp_filter_step(inc_comp_filter_state_t *state, const inc_comp_filter_in_t *in, inc_comp_filter_out_t *out)
 {
-    /* azimuth_deg_prev */
     const uint32_t t0 = state->azimuth_deg;
-
-    /* mag_azimuth_deg */
     const uint16_t t1 = in->mag_azimuth_deg;
 
     /* node 3: angle to the common binary point */
     const uint32_t t2 = (uint32_t)((uint32_t)t1 << 16u);
 
-    /* - (modulo 2^32: wrapped below) */
+    /* modulo 2^32: wrapped below */
     const uint32_t t3 = (uint32_t)((uint32_t)t2 - (uint32_t)t0);
 
     /* wrap to [-180, 180) */
     const int32_t t4 = inc_bam32_to_signed((uint32_t)t3);
-
-    /* gz_dps */
     const int32_t t5 = in->gz_dps;
 
-    /* node 15: align scales, node 15: align binary point */
-    const int32_t t7 = inc_mul32x16_rshift_round((int32_t)t4, (int16_t)29632, 19u);
+    /* node 15: align scales, align binary point */
+    const int32_t t7 = inc_mul32x16_rshift_round((int32_t)t4, INC_COMP_FILTER_B0, 19u);
 
     /* node 15: align binary point */
     const int32_t t8 = inc_shift_round32((int32_t)t5, 1);
-
-    /* - */
     const int32_t t9 = (int32_t)((int32_t)t7 - (int32_t)t8);
-
-    /* mag_hold_deg_prev */
     const uint16_t t10 = state->mag_hold_deg;
 
     /* node 17: angle to the common binary point */
     const uint32_t t11 = (uint32_t)((uint32_t)t10 << 16u);
 
-    /* - (modulo 2^32: wrapped below) */
+    /* modulo 2^32: wrapped below */
     const uint32_t t12 = (uint32_t)((uint32_t)t11 - (uint32_t)t0);
 
     /* wrap to [-180, 180) */
     const int32_t t13 = inc_bam32_to_signed((uint32_t)t12);
 
-    /* node 24: align scales, node 24: align binary point */
-    const int32_t t15 = inc_mul32x16_rshift_round((int32_t)t13, (int16_t)29632, 19u);
-
-    /* + */
+    /* node 24: align scales, align binary point */
+    const int32_t t15 = inc_mul32x16_rshift_round((int32_t)t13, INC_COMP_FILTER_B1, 19u);
     const int32_t t16 = (int32_t)((int32_t)t9 + (int32_t)t15);
-
-    /* gz_hold_dps_prev */
     const int32_t t17 = state->gz_hold_dps;
 
     /* node 27: room to negate */
     const int32_t t18 = inc_shift_round32((int32_t)t17, 1);
-
-    /* - */
     const int32_t t19 = (int32_t)((int32_t)0 - (int32_t)t18);
 
     /* node 28: align binary point */
@@ -79,26 +82,18 @@ void inc_comp_filter_step(inc_comp_filter_state_t *state, const inc_comp_filter_
 
     /* node 28: align binary point */
     const int32_t t21 = inc_shift_round32((int32_t)t19, 1);
-
-    /* + */
     const int32_t t22 = (int32_t)((int32_t)t20 + (int32_t)t21);
 
-    /* node 29: align scales, node 29: to the common binary point */
-    const int32_t t24 = inc_mul32x16_rshift_round((int32_t)t22, (int16_t)29097, 19u);
+    /* node 29: align scales, to the common binary point */
+    const int32_t t24 = inc_mul32x16_rshift_round((int32_t)t22, INC_COMP_FILTER_G0, 19u);
 
-    /* + (modulo 2^32: wrapped below) */
+    /* modulo 2^32: wrapped below */
     const uint32_t t25 = (uint32_t)((uint32_t)t0 + (uint32_t)t24);
 
-    /* wrap to [0, 360) */
+    /* wrap to [0, 360): 2^32 LSB = 360 deg, so the uint32 value already is */
     const uint32_t t26 = t25;
-
-    /* azimuth_deg */
     out->azimuth_deg = t26;
-
-    /* mag_hold_deg */
     out->mag_hold_deg = t1;
-
-    /* gz_hold_dps */
     out->gz_hold_dps = t5;
 
     state->azimuth_deg = out->azimuth_deg;

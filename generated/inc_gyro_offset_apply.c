@@ -13,10 +13,7 @@
 /* Model block `gyro_offset_apply` (1.9): gyroscope offset correction cal = new - offset. */
 void inc_gyro_offset_apply_step(const inc_gyro_offset_apply_params_t *params, const inc_gyro_offset_apply_in_t *in, inc_gyro_offset_apply_out_t *out)
 {
-    /* gx_cnt */
     const int16_t t0 = in->gx_cnt;
-
-    /* gx_offset_cnt */
     const int32_t t1 = params->gx_offset_cnt;
 
     /* node 2: align binary point */
@@ -24,14 +21,8 @@ void inc_gyro_offset_apply_step(const inc_gyro_offset_apply_params_t *params, co
 
     /* node 2: align binary point */
     const int32_t t3 = inc_shift_round32((int32_t)t1, 3);
-
-    /* - */
     const int32_t t4 = (int32_t)((int32_t)t2 - (int32_t)t3);
-
-    /* gy_cnt */
     const int16_t t5 = in->gy_cnt;
-
-    /* gy_offset_cnt */
     const int32_t t6 = params->gy_offset_cnt;
 
     /* node 5: align binary point */
@@ -39,14 +30,8 @@ void inc_gyro_offset_apply_step(const inc_gyro_offset_apply_params_t *params, co
 
     /* node 5: align binary point */
     const int32_t t8 = inc_shift_round32((int32_t)t6, 3);
-
-    /* - */
     const int32_t t9 = (int32_t)((int32_t)t7 - (int32_t)t8);
-
-    /* gz_cnt */
     const int16_t t10 = in->gz_cnt;
-
-    /* gz_offset_cnt */
     const int32_t t11 = params->gz_offset_cnt;
 
     /* node 8: align binary point */
@@ -54,8 +39,6 @@ void inc_gyro_offset_apply_step(const inc_gyro_offset_apply_params_t *params, co
 
     /* node 8: align binary point */
     const int32_t t13 = inc_shift_round32((int32_t)t11, 3);
-
-    /* - */
     const int32_t t14 = (int32_t)((int32_t)t12 - (int32_t)t13);
 
     /* saturate before the shift to int32_t sQ15.16 */
@@ -66,8 +49,6 @@ void inc_gyro_offset_apply_step(const inc_gyro_offset_apply_params_t *params, co
 
     /* saturate to the design range of gx_cal_cnt */
     const int32_t t17 = (int32_t)(t16 < INT32_MIN ? INT32_MIN : (t16 > INT32_C(2147418112) ? INT32_C(2147418112) : t16));
-
-    /* gx_cal_cnt */
     out->gx_cal_cnt = t17;
 
     /* saturate before the shift to int32_t sQ15.16 */
@@ -78,8 +59,6 @@ void inc_gyro_offset_apply_step(const inc_gyro_offset_apply_params_t *params, co
 
     /* saturate to the design range of gy_cal_cnt */
     const int32_t t20 = (int32_t)(t19 < INT32_MIN ? INT32_MIN : (t19 > INT32_C(2147418112) ? INT32_C(2147418112) : t19));
-
-    /* gy_cal_cnt */
     out->gy_cal_cnt = t20;
 
     /* saturate before the shift to int32_t sQ15.16 */
@@ -90,7 +69,5 @@ void inc_gyro_offset_apply_step(const inc_gyro_offset_apply_params_t *params, co
 
     /* saturate to the design range of gz_cal_cnt */
     const int32_t t23 = (int32_t)(t22 < INT32_MIN ? INT32_MIN : (t22 > INT32_C(2147418112) ? INT32_C(2147418112) : t22));
-
-    /* gz_cal_cnt */
     out->gz_cal_cnt = t23;
 }

@@ -13,10 +13,7 @@
 /* Model block `gyro_offset_finalize` (1.8): gyroscope offsets = mean at rest. */
 void inc_gyro_offset_finalize_step(const inc_gyro_offset_finalize_in_t *in, inc_gyro_offset_finalize_out_t *out)
 {
-    /* sum_x_cnt */
     const int32_t t0 = in->sum_x_cnt;
-
-    /* n */
     const uint16_t t1 = in->n;
 
     /* 1 LSB */
@@ -24,12 +21,8 @@ void inc_gyro_offset_finalize_step(const inc_gyro_offset_finalize_in_t *in, inc_
 
     /* denominator at least 1 LSB (division guard) */
     const uint16_t t3 = (uint16_t)t1 > (uint16_t)t2 ? (uint16_t)t1 : (uint16_t)t2;
-
-    /* / */
     /* division by a non-constant: a per-batch block (runs once per calibration) */
     const int32_t t4 = inc_div_round32(inc_lsl32((int32_t)t0, 6u), (int32_t)t3);
-
-    /* sum_y_cnt */
     const int32_t t5 = in->sum_y_cnt;
 
     /* 1 LSB */
@@ -37,12 +30,8 @@ void inc_gyro_offset_finalize_step(const inc_gyro_offset_finalize_in_t *in, inc_
 
     /* denominator at least 1 LSB (division guard) */
     const uint16_t t7 = (uint16_t)t1 > (uint16_t)t6 ? (uint16_t)t1 : (uint16_t)t6;
-
-    /* / */
     /* division by a non-constant: a per-batch block (runs once per calibration) */
     const int32_t t8 = inc_div_round32(inc_lsl32((int32_t)t5, 6u), (int32_t)t7);
-
-    /* sum_z_cnt */
     const int32_t t9 = in->sum_z_cnt;
 
     /* 1 LSB */
@@ -50,8 +39,6 @@ void inc_gyro_offset_finalize_step(const inc_gyro_offset_finalize_in_t *in, inc_
 
     /* denominator at least 1 LSB (division guard) */
     const uint16_t t11 = (uint16_t)t1 > (uint16_t)t10 ? (uint16_t)t1 : (uint16_t)t10;
-
-    /* / */
     /* division by a non-constant: a per-batch block (runs once per calibration) */
     const int32_t t12 = inc_div_round32(inc_lsl32((int32_t)t9, 6u), (int32_t)t11);
 
@@ -63,8 +50,6 @@ void inc_gyro_offset_finalize_step(const inc_gyro_offset_finalize_in_t *in, inc_
 
     /* saturate to the design range of gx_offset_cnt */
     const int32_t t15 = (int32_t)(t14 < INT32_C(-1073741824) ? INT32_C(-1073741824) : (t14 > INT32_C(1073741824) ? INT32_C(1073741824) : t14));
-
-    /* gx_offset_cnt */
     out->gx_offset_cnt = t15;
 
     /* saturate before the shift to int32_t sQ13.18 */
@@ -75,8 +60,6 @@ void inc_gyro_offset_finalize_step(const inc_gyro_offset_finalize_in_t *in, inc_
 
     /* saturate to the design range of gy_offset_cnt */
     const int32_t t18 = (int32_t)(t17 < INT32_C(-1073741824) ? INT32_C(-1073741824) : (t17 > INT32_C(1073741824) ? INT32_C(1073741824) : t17));
-
-    /* gy_offset_cnt */
     out->gy_offset_cnt = t18;
 
     /* saturate before the shift to int32_t sQ13.18 */
@@ -87,7 +70,5 @@ void inc_gyro_offset_finalize_step(const inc_gyro_offset_finalize_in_t *in, inc_
 
     /* saturate to the design range of gz_offset_cnt */
     const int32_t t21 = (int32_t)(t20 < INT32_C(-1073741824) ? INT32_C(-1073741824) : (t20 > INT32_C(1073741824) ? INT32_C(1073741824) : t20));
-
-    /* gz_offset_cnt */
     out->gz_offset_cnt = t21;
 }

@@ -10,6 +10,13 @@
 
 #include "inc_fixmath.h"
 
+/* The constants of the step: raw value, its format and the real value, and where it
+ * comes from (a product of the block's coefficients and the LSBs it joins). */
+/* INC_GYRO_RECT_DT = 1909923506 / 2^31 = 0.889377438 (int32_t, 31 fractional bits), for dt
+ * x 2.32958612e-07 / (2.61934474e-09) = 0.889377439: node 4: align scales; dt = 0.01, the
+ * sample period, dt = 0.01 s (design.toml [sampling]). */
+#define INC_GYRO_RECT_DT (INT32_C(1909923506))
+
 void inc_gyro_rect_init(inc_gyro_rect_state_t *state)
 {
     state->azimuth_deg = UINT32_C(0); /* 0 deg */
@@ -18,22 +25,17 @@ void inc_gyro_rect_init(inc_gyro_rect_state_t *state)
 /* Model block `gyro_rect` (2.8) (2.9): gyro azimuth by rectangle integration, dt = 0.01 s. */
 void inc_gyro_rect_step(inc_gyro_rect_state_t *state, const inc_gyro_rect_in_t *in, inc_gyro_rect_out_t *out)
 {
-    /* azimuth_deg_prev */
     const uint32_t t0 = state->azimuth_deg;
-
-    /* gz_dps */
     const int32_t t1 = in->gz_dps;
 
-    /* node 4: align scales, node 4: to the common binary point */
-    const int32_t t3 = inc_mul32x32_rshift_round((int32_t)t1, INT32_C(1909923506), 36u);
+    /* node 4: align scales, to the common binary point */
+    const int32_t t3 = inc_mul32x32_rshift_round((int32_t)t1, INC_GYRO_RECT_DT, 36u);
 
-    /* - (modulo 2^32: wrapped below) */
+    /* modulo 2^32: wrapped below */
     const uint32_t t4 = (uint32_t)((uint32_t)t0 - (uint32_t)t3);
 
-    /* wrap to [0, 360) */
+    /* wrap to [0, 360): 2^32 LSB = 360 deg, so the uint32 value already is */
     const uint32_t t5 = t4;
-
-    /* azimuth_deg */
     out->azimuth_deg = t5;
 
     state->azimuth_deg = out->azimuth_deg;

@@ -13,21 +13,10 @@
 /* Model block `gyro_to_dps` (no equation number): gyroscope counts -> deg/s (65.5 LSB/dps). */
 void inc_gyro_to_dps_step(const inc_gyro_to_dps_in_t *in, inc_gyro_to_dps_out_t *out)
 {
-    /* gx_cnt */
     const int32_t t0 = in->gx_cnt;
-
-    /* gy_cnt */
     const int32_t t1 = in->gy_cnt;
-
-    /* gz_cnt */
     const int32_t t2 = in->gz_cnt;
-
-    /* gx_dps */
     out->gx_dps = t0;
-
-    /* gy_dps */
     out->gy_dps = t1;
-
-    /* gz_dps */
     out->gz_dps = t2;
 }

@@ -10,6 +10,13 @@
 
 #include "inc_fixmath.h"
 
+/* The constants of the step: raw value, its format and the real value, and where it
+ * comes from (a product of the block's coefficients and the LSBs it joins). */
+/* INC_GYRO_TRAP_HALF_DT = 1909923506 / 2^31 = 0.889377438 (int32_t, 31 fractional bits),
+ * for half_dt x 4.65917223e-07 / (2.61934474e-09) = 0.889377439: node 6: align scales;
+ * half_dt = 0.005, dt / 2 of the trapezoid (2.10), dt = 0.01 s (design.toml [sampling]). */
+#define INC_GYRO_TRAP_HALF_DT (INT32_C(1909923506))
+
 void inc_gyro_trap_init(inc_gyro_trap_state_t *state)
 {
     state->azimuth_deg = UINT32_C(0); /* 0 deg */
@@ -19,13 +26,8 @@ void inc_gyro_trap_init(inc_gyro_trap_state_t *state)
 /* Model block `gyro_trap` (2.8) (2.10): gyro azimuth by trapezoid integration, dt = 0.01 s. */
 void inc_gyro_trap_step(inc_gyro_trap_state_t *state, const inc_gyro_trap_in_t *in, inc_gyro_trap_out_t *out)
 {
-    /* azimuth_deg_prev */
     const uint32_t t0 = state->azimuth_deg;
-
-    /* gz_hold_dps_prev */
     const int32_t t1 = state->gz_hold_dps;
-
-    /* gz_dps */
     const int32_t t2 = in->gz_dps;
 
     /* node 4: align binary point */
@@ -33,23 +35,17 @@ void inc_gyro_trap_step(inc_gyro_trap_state_t *state, const inc_gyro_trap_in_t *
 
     /* node 4: align binary point */
     const int32_t t4 = inc_shift_round32((int32_t)t2, 1);
-
-    /* + */
     const int32_t t5 = (int32_t)((int32_t)t3 + (int32_t)t4);
 
-    /* node 6: align scales, node 6: to the common binary point */
-    const int32_t t7 = inc_mul32x32_rshift_round((int32_t)t5, INT32_C(1909923506), 36u);
+    /* node 6: align scales, to the common binary point */
+    const int32_t t7 = inc_mul32x32_rshift_round((int32_t)t5, INC_GYRO_TRAP_HALF_DT, 36u);
 
-    /* - (modulo 2^32: wrapped below) */
+    /* modulo 2^32: wrapped below */
     const uint32_t t8 = (uint32_t)((uint32_t)t0 - (uint32_t)t7);
 
-    /* wrap to [0, 360) */
+    /* wrap to [0, 360): 2^32 LSB = 360 deg, so the uint32 value already is */
     const uint32_t t9 = t8;
-
-    /* azimuth_deg */
     out->azimuth_deg = t9;
-
-    /* gz_hold_dps */
     out->gz_hold_dps = t2;
 
     state->azimuth_deg = out->azimuth_deg;

@@ -14,55 +14,26 @@
 /* Model block `imu_offset_accumulate` (1.4) (1.8): running per-axis sum and count of samples at rest. */
 void inc_imu_offset_accumulate_step(inc_imu_offset_accumulate_state_t *state, const inc_imu_offset_accumulate_in_t *in, inc_imu_offset_accumulate_out_t *out)
 {
-    /* sum_x_cnt_prev */
     const int32_t t0 = state->sum_x_cnt;
-
-    /* x_cnt */
     const int16_t t1 = in->x_cnt;
-
-    /* + */
     const int32_t t2 = (int32_t)((int32_t)t0 + (int32_t)t1);
-
-    /* sum_y_cnt_prev */
     const int32_t t3 = state->sum_y_cnt;
-
-    /* y_cnt */
     const int16_t t4 = in->y_cnt;
-
-    /* + */
     const int32_t t5 = (int32_t)((int32_t)t3 + (int32_t)t4);
-
-    /* sum_z_cnt_prev */
     const int32_t t6 = state->sum_z_cnt;
-
-    /* z_cnt */
     const int16_t t7 = in->z_cnt;
-
-    /* + */
     const int32_t t8 = (int32_t)((int32_t)t6 + (int32_t)t7);
-
-    /* n_prev */
     const uint16_t t9 = state->n;
 
     /* 1 */
     const uint16_t t10 = (uint16_t)1u;
-
-    /* + */
     const int16_t t11 = (int16_t)((int32_t)t9 + (int32_t)t10);
-
-    /* sum_x_cnt */
     out->sum_x_cnt = t2;
-
-    /* sum_y_cnt */
     out->sum_y_cnt = t5;
-
-    /* sum_z_cnt */
     out->sum_z_cnt = t8;
 
     /* output n to uint16_t uQ16.0 */
     const uint16_t t12 = (uint16_t)((int32_t)t11);
-
-    /* n */
     out->n = t12;
 
     state->sum_x_cnt = out->sum_x_cnt;

@@ -15,10 +15,7 @@
 /* Model block `mag_azimuth` (2.11) (2.12): magnetometer azimuth of a flat board, device convention. */
 void inc_mag_azimuth_step(const inc_mag_azimuth_in_t *in, inc_mag_azimuth_out_t *out)
 {
-    /* mx_cnt */
     const int16_t t0 = in->mx_cnt;
-
-    /* my_cnt */
     const int16_t t1 = in->my_cnt;
 
     /* atan2 y to int32 */
@@ -39,12 +36,10 @@ void inc_mag_azimuth_step(const inc_mag_azimuth_in_t *in, inc_mag_azimuth_out_t 
     /* node 6: angle to the common binary point */
     const uint32_t t7 = (uint32_t)((uint32_t)t4 << 0u);
 
-    /* - (modulo 2^32: wrapped below) */
+    /* modulo 2^32: wrapped below */
     const uint32_t t8 = (uint32_t)((uint32_t)t6 - (uint32_t)t7);
 
     /* wrap to [0, 360) */
     const uint16_t t9 = (uint16_t)(uint32_t)t8;
-
-    /* azimuth_deg */
     out->azimuth_deg = t9;
 }

@@ -13,10 +13,7 @@
 /* Model block `mag_calibrate_apply` (1.12) (1.22): hard-iron and per-axis soft-iron correction (new - offset) * scale. */
 void inc_mmc_calibrate_step(const inc_mmc_calibrate_params_t *params, const inc_mmc_calibrate_in_t *in, inc_mmc_calibrate_out_t *out)
 {
-    /* mx_cnt */
     const uint16_t t0 = in->mx_cnt;
-
-    /* offset_x_cnt */
     const uint32_t t1 = params->offset_x_cnt;
 
     /* node 2: align binary point */
@@ -24,17 +21,9 @@ void inc_mmc_calibrate_step(const inc_mmc_calibrate_params_t *params, const inc_
 
     /* node 2: align binary point */
     const int32_t t3 = (int32_t)((((uint32_t)t1 >> 0u) + 1u) >> 1);
-
-    /* - */
     const int32_t t4 = (int32_t)((int32_t)t2 - (int32_t)t3);
-
-    /* scale_x */
     const uint16_t t5 = params->scale_x;
-
-    /* my_cnt */
     const uint16_t t7 = in->my_cnt;
-
-    /* offset_y_cnt */
     const uint32_t t8 = params->offset_y_cnt;
 
     /* node 7: align binary point */
@@ -42,17 +31,9 @@ void inc_mmc_calibrate_step(const inc_mmc_calibrate_params_t *params, const inc_
 
     /* node 7: align binary point */
     const int32_t t10 = (int32_t)((((uint32_t)t8 >> 0u) + 1u) >> 1);
-
-    /* - */
     const int32_t t11 = (int32_t)((int32_t)t9 - (int32_t)t10);
-
-    /* scale_y */
     const uint16_t t12 = params->scale_y;
-
-    /* mz_cnt */
     const uint16_t t14 = in->mz_cnt;
-
-    /* offset_z_cnt */
     const uint32_t t15 = params->offset_z_cnt;
 
     /* node 12: align binary point */
@@ -60,40 +41,30 @@ void inc_mmc_calibrate_step(const inc_mmc_calibrate_params_t *params, const inc_
 
     /* node 12: align binary point */
     const int32_t t17 = (int32_t)((((uint32_t)t15 >> 0u) + 1u) >> 1);
-
-    /* - */
     const int32_t t18 = (int32_t)((int32_t)t16 - (int32_t)t17);
-
-    /* scale_z */
     const uint16_t t19 = params->scale_z;
 
-    /* *, output mx_cal_cnt to int16_t sQ13.2 */
+    /* output mx_cal_cnt to int16_t sQ13.2 */
     const int32_t t21_w = inc_mul32xu16_rshift_round((int32_t)t4, t5, 26u);
     const int16_t t21 = (int16_t)(t21_w < INT32_C(-32768) ? INT32_C(-32768) : (t21_w > INT32_C(32767) ? INT32_C(32767) : t21_w));
 
     /* saturate to the design range of mx_cal_cnt */
     const int16_t t22 = (int16_t)(t21 < (int16_t)-16384 ? (int16_t)-16384 : (t21 > (int16_t)16384 ? (int16_t)16384 : t21));
-
-    /* mx_cal_cnt */
     out->mx_cal_cnt = t22;
 
-    /* *, output my_cal_cnt to int16_t sQ13.2 */
+    /* output my_cal_cnt to int16_t sQ13.2 */
     const int32_t t23_w = inc_mul32xu16_rshift_round((int32_t)t11, t12, 26u);
     const int16_t t23 = (int16_t)(t23_w < INT32_C(-32768) ? INT32_C(-32768) : (t23_w > INT32_C(32767) ? INT32_C(32767) : t23_w));
 
     /* saturate to the design range of my_cal_cnt */
     const int16_t t24 = (int16_t)(t23 < (int16_t)-16384 ? (int16_t)-16384 : (t23 > (int16_t)16384 ? (int16_t)16384 : t23));
-
-    /* my_cal_cnt */
     out->my_cal_cnt = t24;
 
-    /* *, output mz_cal_cnt to int16_t sQ13.2 */
+    /* output mz_cal_cnt to int16_t sQ13.2 */
     const int32_t t25_w = inc_mul32xu16_rshift_round((int32_t)t18, t19, 26u);
     const int16_t t25 = (int16_t)(t25_w < INT32_C(-32768) ? INT32_C(-32768) : (t25_w > INT32_C(32767) ? INT32_C(32767) : t25_w));
 
     /* saturate to the design range of mz_cal_cnt */
     const int16_t t26 = (int16_t)(t25 < (int16_t)-16384 ? (int16_t)-16384 : (t25 > (int16_t)16384 ? (int16_t)16384 : t25));
-
-    /* mz_cal_cnt */
     out->mz_cal_cnt = t26;
 }

@@ -13,103 +13,38 @@
 /* Model block `mag_calibrate_matrix_apply` (1.12) (1.18) (1.22): hard-iron and soft-iron matrix correction W (m - c). */
 void inc_mmc_calibrate_matrix_step(const inc_mmc_calibrate_matrix_params_t *params, const inc_mmc_calibrate_matrix_in_t *in, inc_mmc_calibrate_matrix_out_t *out)
 {
-    /* w_00 */
     const int16_t t0 = params->w_00;
-
-    /* mx_cnt */
     const uint16_t t1 = in->mx_cnt;
-
-    /* c_x_cnt */
     const uint16_t t2 = params->c_x_cnt;
-
-    /* - */
     const int32_t t3 = (int32_t)((int32_t)t1 - (int32_t)t2);
-
-    /* * */
     const int32_t t4 = inc_mul32_fit((int32_t)t3, (int32_t)t0);
-
-    /* w_01 */
     const int16_t t5 = params->w_01;
-
-    /* my_cnt */
     const uint16_t t6 = in->my_cnt;
-
-    /* c_y_cnt */
     const uint16_t t7 = params->c_y_cnt;
-
-    /* - */
     const int32_t t8 = (int32_t)((int32_t)t6 - (int32_t)t7);
-
-    /* * */
     const int32_t t9 = inc_mul32_fit((int32_t)t8, (int32_t)t5);
-
-    /* + */
     const int32_t t10 = (int32_t)((int32_t)t4 + (int32_t)t9);
-
-    /* w_02 */
     const int16_t t11 = params->w_02;
-
-    /* mz_cnt */
     const uint16_t t12 = in->mz_cnt;
-
-    /* c_z_cnt */
     const uint16_t t13 = params->c_z_cnt;
-
-    /* - */
     const int32_t t14 = (int32_t)((int32_t)t12 - (int32_t)t13);
-
-    /* * */
     const int32_t t15 = inc_mul32_fit((int32_t)t14, (int32_t)t11);
-
-    /* + */
     const int32_t t16 = (int32_t)((int32_t)t10 + (int32_t)t15);
-
-    /* w_10 */
     const int16_t t17 = params->w_10;
-
-    /* * */
     const int32_t t18 = inc_mul32_fit((int32_t)t3, (int32_t)t17);
-
-    /* w_11 */
     const int16_t t19 = params->w_11;
-
-    /* * */
     const int32_t t20 = inc_mul32_fit((int32_t)t8, (int32_t)t19);
-
-    /* + */
     const int32_t t21 = (int32_t)((int32_t)t18 + (int32_t)t20);
-
-    /* w_12 */
     const int16_t t22 = params->w_12;
-
-    /* * */
     const int32_t t23 = inc_mul32_fit((int32_t)t14, (int32_t)t22);
-
-    /* + */
     const int32_t t24 = (int32_t)((int32_t)t21 + (int32_t)t23);
-
-    /* w_20 */
     const int16_t t25 = params->w_20;
-
-    /* * */
     const int32_t t26 = inc_mul32_fit((int32_t)t3, (int32_t)t25);
-
-    /* w_21 */
     const int16_t t27 = params->w_21;
-
-    /* * */
     const int32_t t28 = inc_mul32_fit((int32_t)t8, (int32_t)t27);
-
-    /* + */
     const int32_t t29 = (int32_t)((int32_t)t26 + (int32_t)t28);
-
-    /* w_22 */
     const int16_t t30 = params->w_22;
-
-    /* * */
     const int32_t t31 = inc_mul32_fit((int32_t)t14, (int32_t)t30);
-
-    /* + */
     const int32_t t32 = (int32_t)((int32_t)t29 + (int32_t)t31);
 
     /* output mx_cal_cnt to int16_t sQ13.2 */
@@ -118,8 +53,6 @@ void inc_mmc_calibrate_matrix_step(const inc_mmc_calibrate_matrix_params_t *para
 
     /* saturate to the design range of mx_cal_cnt */
     const int16_t t34 = (int16_t)(t33 < (int16_t)-16384 ? (int16_t)-16384 : (t33 > (int16_t)16384 ? (int16_t)16384 : t33));
-
-    /* mx_cal_cnt */
     out->mx_cal_cnt = t34;
 
     /* output my_cal_cnt to int16_t sQ13.2 */
@@ -128,8 +61,6 @@ void inc_mmc_calibrate_matrix_step(const inc_mmc_calibrate_matrix_params_t *para
 
     /* saturate to the design range of my_cal_cnt */
     const int16_t t36 = (int16_t)(t35 < (int16_t)-16384 ? (int16_t)-16384 : (t35 > (int16_t)16384 ? (int16_t)16384 : t35));
-
-    /* my_cal_cnt */
     out->my_cal_cnt = t36;
 
     /* output mz_cal_cnt to int16_t sQ13.2 */
@@ -138,7 +69,5 @@ void inc_mmc_calibrate_matrix_step(const inc_mmc_calibrate_matrix_params_t *para
 
     /* saturate to the design range of mz_cal_cnt */
     const int16_t t38 = (int16_t)(t37 < (int16_t)-16384 ? (int16_t)-16384 : (t37 > (int16_t)16384 ? (int16_t)16384 : t37));
-
-    /* mz_cal_cnt */
     out->mz_cal_cnt = t38;
 }

@@ -13,48 +13,25 @@
 /* Model block `mag_hard_iron_finalize` (1.11): hard-iron offsets = (max + min) / 2. */
 void inc_mmc_hard_iron_step(const inc_mmc_hard_iron_in_t *in, inc_mmc_hard_iron_out_t *out)
 {
-    /* max_x_cnt */
     const uint16_t t0 = in->max_x_cnt;
-
-    /* min_x_cnt */
     const uint16_t t1 = in->min_x_cnt;
-
-    /* + */
     const int32_t t2 = (int32_t)((int32_t)t0 + (int32_t)t1);
-
-    /* max_y_cnt */
     const uint16_t t3 = in->max_y_cnt;
-
-    /* min_y_cnt */
     const uint16_t t4 = in->min_y_cnt;
-
-    /* + */
     const int32_t t5 = (int32_t)((int32_t)t3 + (int32_t)t4);
-
-    /* max_z_cnt */
     const uint16_t t6 = in->max_z_cnt;
-
-    /* min_z_cnt */
     const uint16_t t7 = in->min_z_cnt;
-
-    /* + */
     const int32_t t8 = (int32_t)((int32_t)t6 + (int32_t)t7);
 
     /* output offset_x_cnt to uint32_t uQ16.16 */
     const uint32_t t9 = (uint32_t)t2 << 15u;
-
-    /* offset_x_cnt */
     out->offset_x_cnt = t9;
 
     /* output offset_y_cnt to uint32_t uQ16.16 */
     const uint32_t t10 = (uint32_t)t5 << 15u;
-
-    /* offset_y_cnt */
     out->offset_y_cnt = t10;
 
     /* output offset_z_cnt to uint32_t uQ16.16 */
     const uint32_t t11 = (uint32_t)t8 << 15u;
-
-    /* offset_z_cnt */
     out->offset_z_cnt = t11;
 }

@@ -23,67 +23,26 @@ void inc_mmc_minmax_init(inc_mmc_minmax_state_t *state)
 /* Model block `mag_minmax_accumulate` (1.11) (1.19): running per-axis min and max of magnetometer samples over a turn. */
 void inc_mmc_minmax_step(inc_mmc_minmax_state_t *state, const inc_mmc_minmax_in_t *in, inc_mmc_minmax_out_t *out)
 {
-    /* min_x_cnt_prev */
     const uint16_t t0 = state->min_x_cnt;
-
-    /* mx_cnt */
     const uint16_t t1 = in->mx_cnt;
-
-    /* fmin */
     const uint16_t t2 = (uint16_t)t0 < (uint16_t)t1 ? (uint16_t)t0 : (uint16_t)t1;
-
-    /* min_y_cnt_prev */
     const uint16_t t3 = state->min_y_cnt;
-
-    /* my_cnt */
     const uint16_t t4 = in->my_cnt;
-
-    /* fmin */
     const uint16_t t5 = (uint16_t)t3 < (uint16_t)t4 ? (uint16_t)t3 : (uint16_t)t4;
-
-    /* min_z_cnt_prev */
     const uint16_t t6 = state->min_z_cnt;
-
-    /* mz_cnt */
     const uint16_t t7 = in->mz_cnt;
-
-    /* fmin */
     const uint16_t t8 = (uint16_t)t6 < (uint16_t)t7 ? (uint16_t)t6 : (uint16_t)t7;
-
-    /* max_x_cnt_prev */
     const uint16_t t9 = state->max_x_cnt;
-
-    /* fmax */
     const uint16_t t10 = (uint16_t)t9 > (uint16_t)t1 ? (uint16_t)t9 : (uint16_t)t1;
-
-    /* max_y_cnt_prev */
     const uint16_t t11 = state->max_y_cnt;
-
-    /* fmax */
     const uint16_t t12 = (uint16_t)t11 > (uint16_t)t4 ? (uint16_t)t11 : (uint16_t)t4;
-
-    /* max_z_cnt_prev */
     const uint16_t t13 = state->max_z_cnt;
-
-    /* fmax */
     const uint16_t t14 = (uint16_t)t13 > (uint16_t)t7 ? (uint16_t)t13 : (uint16_t)t7;
-
-    /* min_x_cnt */
     out->min_x_cnt = t2;
-
-    /* min_y_cnt */
     out->min_y_cnt = t5;
-
-    /* min_z_cnt */
     out->min_z_cnt = t8;
-
-    /* max_x_cnt */
     out->max_x_cnt = t10;
-
-    /* max_y_cnt */
     out->max_y_cnt = t12;
-
-    /* max_z_cnt */
     out->max_z_cnt = t14;
 
     state->min_x_cnt = out->min_x_cnt;

@@ -14,76 +14,39 @@
 /* Model block `tilt_heading` (2.4) (2.6) (2.12): tilt-compensated magnetometer heading (beyond the device). */
 void inc_tilt_heading_step(const inc_tilt_heading_in_t *in, inc_tilt_heading_out_t *out)
 {
-    /* mz_cnt */
     const int16_t t0 = in->mz_cnt;
-
-    /* ax_cnt */
     const int16_t t1 = in->ax_cnt;
-
-    /* * */
     const int32_t t2 = inc_mul16x16(t0, t1);
-
-    /* mx_cnt */
     const int16_t t3 = in->mx_cnt;
-
-    /* az_cnt */
     const int16_t t4 = in->az_cnt;
-
-    /* * */
     const int32_t t5 = inc_mul16x16(t3, t4);
-
-    /* - */
     const int32_t t6 = (int32_t)((int32_t)t2 - (int32_t)t5);
-
-    /* * */
     const int32_t t7 = inc_mul16x16(t1, t1);
-
-    /* ay_cnt */
     const int16_t t8 = in->ay_cnt;
-
-    /* * */
     const int32_t t9 = inc_mul16x16(t8, t8);
-
-    /* + */
     const uint32_t t10 = (uint32_t)((uint32_t)t7 + (uint32_t)t9);
-
-    /* * */
     const int32_t t11 = inc_mul16x16(t4, t4);
-
-    /* + */
     const uint32_t t12 = (uint32_t)((uint32_t)t10 + (uint32_t)t11);
 
     /* sqrt (floor) */
     const uint16_t t13 = inc_isqrt32((uint32_t)t12);
-
-    /* my_cnt */
     const int16_t t15 = in->my_cnt;
-
-    /* + */
     const uint32_t t16 = (uint32_t)((uint32_t)t7 + (uint32_t)t11);
 
     /* node 19: operand to 32 bits */
     const int32_t t17 = (int32_t)((((uint32_t)t16 >> 0u) + 1u) >> 1);
-
-    /* * */
     const int32_t t19 = inc_mul16x16(t3, t1);
-
-    /* * */
     const int32_t t20 = inc_mul16x16(t0, t4);
-
-    /* + */
     const int32_t t21 = (int32_t)((int32_t)t19 + (int32_t)t20);
 
-    /* *, node 24: align binary point */
+    /* node 24: align binary point */
     const int32_t t23 = inc_mul32x16_rshift_round((int32_t)t17, t15, 15u);
 
-    /* *, node 24: align binary point */
+    /* node 24: align binary point */
     const int32_t t24 = inc_mul32x16_rshift_round((int32_t)t21, t8, 16u);
-
-    /* - */
     const int32_t t25 = (int32_t)((int32_t)t23 - (int32_t)t24);
 
-    /* *, atan2 y to int32 */
+    /* atan2 y to int32 */
     const int32_t t26 = inc_mul32xu16_rshift_round((int32_t)t6, t13, 16u);
 
     /* atan2 -> binary angle */
@@ -98,12 +61,10 @@ void inc_tilt_heading_step(const inc_tilt_heading_in_t *in, inc_tilt_heading_out
     /* node 27: angle to the common binary point */
     const uint32_t t30 = (uint32_t)((uint32_t)t27 << 0u);
 
-    /* + (modulo 2^32: wrapped below) */
+    /* modulo 2^32: wrapped below */
     const uint32_t t31 = (uint32_t)((uint32_t)t29 + (uint32_t)t30);
 
     /* wrap to [0, 360) */
     const uint16_t t32 = (uint16_t)(uint32_t)t31;
-
-    /* azimuth_deg */
     out->azimuth_deg = t32;
 }

@@ -29,6 +29,19 @@ class ModelError(ValueError):
 
 
 @dataclass(frozen=True)
+class Coefficient:
+    """A named constant of a block's Function (a filter coefficient, a period).
+
+    The generated C names the fixed-point constant a coefficient enters after it
+    (``INC_COMP_FILTER_B0``) and states ``origin``: where the value comes from.
+    """
+
+    name: str  # C-friendly: "b0", "dt"
+    value: float
+    origin: str  # e.g. "the bilinear filter at crossover_hz = 0.05 Hz, dt = 0.01 s (...)"
+
+
+@dataclass(frozen=True)
 class Block:
     """One symbolic block of the device.
 
@@ -45,6 +58,8 @@ class Block:
         runs: "per_sample" for blocks in the per-sample update, "per_batch" for blocks
             run once per calibration batch (the finalize steps; division by a
             non-constant is allowed there, ARCHITECTURE.md "Fixed-point rules").
+        coefficients: the named constants of the Function, for the generated C's
+            named constants (found in the graph by value, in the order listed).
     """
 
     name: str
@@ -57,10 +72,14 @@ class Block:
     angle_outputs: tuple[str, ...] = ()
     angle_inputs: tuple[str, ...] = ()
     runs: str = "per_sample"
+    coefficients: tuple[Coefficient, ...] = ()
 
     def __post_init__(self) -> None:
         if self.runs not in ("per_sample", "per_batch"):
             raise ModelError(f"block {self.name}: runs = {self.runs!r}")
+        for c in self.coefficients:
+            if not c.name.isidentifier():
+                raise ModelError(f"block {self.name}: coefficient name {c.name!r}")
         for a in self.angle_outputs:
             if a not in self.function.name_out():
                 raise ModelError(f"block {self.name}: angle output {a!r} is not an output")

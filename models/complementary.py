@@ -41,7 +41,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .angles import wrap180, wrap180_sx, wrap360, wrap360_sx
-from .blocks import Block, ModelError, scalar_function
+from .blocks import Block, Coefficient, ModelError, scalar_function
 from .design import DISCRETISATIONS, Design
 from .integrators import HEADING_RATE_PER_GZ
 
@@ -159,6 +159,12 @@ def complementary_filter_block(design: Design) -> Block:
         states=states,
         angle_outputs=angle_outputs,
         angle_inputs=("mag_azimuth_deg",),
+        coefficients=tuple(
+            Coefficient(k, v, f"{k} of the {c.method} filter at crossover_hz = "
+                        f"{c.crossover_hz:g} Hz, dt = {c.dt_s:g} s (cf_coefficients, "
+                        "models/complementary.py)")
+            for k, v in (("b0", c.b0), ("b1", c.b1), ("g0", c.g0), ("g1", c.g1)) if v != 0.0
+        ),
     )
 
 

@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .angles import wrap360, wrap360_sx
-from .blocks import Block, scalar_function
+from .blocks import Block, Coefficient, scalar_function
 from .design import Design
 
 #: clockwise heading rate per unit of gyro z rate (body z up)
@@ -41,6 +41,8 @@ def gyro_rectangle_block(design: Design) -> Block:
         units={"gz_dps": "deg/s", "azimuth_deg_prev": "deg", "azimuth_deg": "deg"},
         states={"azimuth_deg": "azimuth_deg_prev"},
         angle_outputs=("azimuth_deg",),
+        coefficients=(Coefficient("dt", dt, f"the sample period, dt = {dt:g} s "
+                                  "(design.toml [sampling])"),),
     )
 
 
@@ -71,6 +73,8 @@ def gyro_trapezoid_block(design: Design) -> Block:
         },
         states={"azimuth_deg": "azimuth_deg_prev", "gz_hold_dps": "gz_hold_dps_prev"},
         angle_outputs=("azimuth_deg",),
+        coefficients=(Coefficient("half_dt", dt / 2.0, f"dt / 2 of the trapezoid (2.10), "
+                                  f"dt = {dt:g} s (design.toml [sampling])"),),
     )
 
 

@@ -12,6 +12,7 @@ stated bound is built from) over every divisor and a million random pairs.
 from __future__ import annotations
 
 import ctypes
+import hashlib
 import itertools
 import math
 import subprocess
@@ -391,9 +392,13 @@ def test_render_is_deterministic_and_fixmath_is_static_text() -> None:
     assert first == kernels.render_runtime("9.9.9")
     assert set(first) == {"inc_fixmath.h", "inc_kernels.h", "inc_kernels.c"}
     for text in first.values():
-        assert "{{" not in text and "{%" not in text and "9.9.9" in text
-    template = (inclino.REPO_ROOT / "templates/c/inc_fixmath.h.j2").read_text()
-    assert template.replace("{{ generator_version }}", "9.9.9") == first["inc_fixmath.h"]
+        assert "{{" not in text and "{%" not in text
+    for name in ("inc_kernels.h", "inc_kernels.c"):
+        assert "9.9.9" in first[name]
+    # the static runtime is copied byte for byte, and hashed in the manifest
+    static = (inclino.REPO_ROOT / "codegen/runtime/inc_fixmath.h").read_bytes()
+    assert first["inc_fixmath.h"].encode() == static
+    assert kernels.runtime_hashes()["inc_fixmath.h"] == hashlib.sha256(static).hexdigest()
     assert f"#define INC_ATAN2_ITERATIONS {kernels.ATAN2_ITERATIONS}u" in first["inc_kernels.h"]
     for v in (*kernels.ATAN_RECIP_T0, *kernels.ATAN_RECIP_T1):
         assert f"{v}u" in first["inc_kernels.c"]
