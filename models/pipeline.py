@@ -32,7 +32,7 @@ from . import fits
 from .azimuth import compass_to_convention
 from .design import Design
 from .plant.scenario import PlantRun
-from .system import Instance, system
+from .system import FreeParameter, Instance, system
 from .system_run import phase_samples, run_system
 
 FloatArray = NDArray[np.float64]
@@ -94,38 +94,49 @@ def _needed(instances: list[Instance], signals: list[str]) -> list[Instance]:
     return [i for i in instances if i.name in want]
 
 
-def _calibrated_by(design: Design, run: PlantRun) -> dict[str, str]:
+def _fit_keys(inst: Instance) -> set[str]:
+    return {p.fit for p in inst.parameters.values() if isinstance(p, FreeParameter) and p.fit}
+
+
+def _calibrated_by(design: Design, run: PlantRun, insts: list[Instance]) -> dict[str, str]:
     """Part -> the instance whose calibrated counts feed the per-sample blocks.
 
-    The design's method; a host-side fit the run cannot make (no faces, no turn)
-    falls back to the device's own: the offsets of the ``still`` segment for the
-    accelerometer, the per-axis min/max for a magnetometer.
+    The one the design wires (models/system.py, ``Instance.calibrates``); when it
+    needs a host-side fit the run cannot make (no faces, no turn), the part's
+    calibration without one, the device's own: the offsets of the ``still`` segment
+    for the accelerometer, the per-axis min/max for a magnetometer.
     """
-    meth = design.calibration
-    six = meth.accelerometer == "six_position" and (
-        fits.fit_parameters(design, run, "six_position.accel") is not None)
-    by = {"accel": "accel_calibrate" if six else "accel_offset_apply"}
-    for part in ("mmc", "bm"):
-        ell = meth.magnetometer == "ellipse" and (
-            fits.fit_parameters(design, run, f"ellipse.{part}") is not None)
-        by[part] = f"{part}_calibrate_matrix" if ell else f"{part}_calibrate"
+    used = {ref.split(".", 1)[0] for i in insts for ref in i.inputs.values()}
+    by: dict[str, str] = {}
+    for part in dict.fromkeys(i.calibrates for i in insts if i.calibrates):
+        cands = [i for i in insts if i.calibrates == part]
+        wired = next((i for i in cands if i.name in used), cands[0])
+        if all(fits.fit_parameters(design, run, f) is not None for f in _fit_keys(wired)):
+            by[part] = wired.name
+        else:
+            by[part] = next(i.name for i in cands if not _fit_keys(i))
     return by
 
 
-def _rewired(inst: Instance, by: dict[str, str]) -> Instance:
+def _own_calibration(insts: list[Instance]) -> dict[str, Instance]:
+    """Part -> the device's own calibration of it (no host-side fit)."""
+    return {i.calibrates: i for i in insts if i.calibrates and not _fit_keys(i)}
+
+
+def _rewired(inst: Instance, by: dict[str, str], part_of: dict[str, str]) -> Instance:
     """``inst`` with inputs from any calibration instance taken from ``by``'s instead."""
-    cal = {"accel_offset_apply": "accel", "accel_calibrate": "accel"}
-    cal |= {f"{p}{k}": p for p in ("mmc", "bm") for k in ("_calibrate", "_calibrate_matrix")}
 
     def src(ref: str) -> str:
         head, _, out = ref.partition(".")
-        return f"{by[cal[head]]}.{out}" if head in cal else ref
+        return f"{by[part_of[head]]}.{out}" if head in part_of else ref
 
     return replace(inst, inputs={k: src(v) for k, v in inst.inputs.items()})
 
 
-def _x3(sig: dict[str, FloatArray], fmt: str) -> FloatArray:
-    return np.array([float(sig[fmt.format(a=a)][-1]) for a in "xyz"])
+def _last(sig: dict[str, FloatArray], inst: Instance, prefix: str = "") -> FloatArray:
+    """The final values of ``inst``'s parameters (those starting with ``prefix``)."""
+    return np.array([float(sig[f"{inst.name}.{p}"][-1]) for p in inst.block.parameters
+                     if p.startswith(prefix)])
 
 
 def calibrate(design: Design, run: PlantRun, sig: dict[str, FloatArray] | None = None
@@ -133,12 +144,13 @@ def calibrate(design: Design, run: PlantRun, sig: dict[str, FloatArray] | None =
     """Calibration from the run's ``still`` and ``cal_turn`` segments (module docstring).
 
     ``sig``: the signals of :func:`inclino.models.system_run.run_system` on the run
-    (computed here when not given); the values are the apply blocks' parameters.
+    (computed here when not given); the values are the parameters of the device's
+    own calibration of each part.
     """
+    own = _own_calibration(system(design))
     if sig is None:
-        sig = run_system(design, run, _needed(system(design), [
-            "accel_offset_apply.ax_offset_cnt", "gyro_offset_apply.gx_offset_cnt",
-            "mmc_calibrate.offset_x_cnt", "bm_calibrate.offset_x_cnt"])).signals
+        refs = [f"{i.name}.{i.block.parameters[0]}" for i in own.values()]
+        sig = run_system(design, run, _needed(system(design), refs)).signals
     notes: list[str] = []
     n_still = int(phase_samples(design, run, STILL_LABEL).size)
     n_turn = int(phase_samples(design, run, CAL_TURN_LABEL).size)
@@ -148,11 +160,9 @@ def calibrate(design: Design, run: PlantRun, sig: dict[str, FloatArray] | None =
         notes.append("no 'cal_turn' segment: magnetometers use zero field and unit scale")
 
     def mag(part: str) -> MagCal:
-        return MagCal(_x3(sig, part + "_calibrate.offset_{a}_cnt"),
-                      _x3(sig, part + "_calibrate.scale_{a}"), n_turn)
+        return MagCal(_last(sig, own[part], "offset_"), _last(sig, own[part], "scale_"), n_turn)
 
-    return Calibration(_x3(sig, "accel_offset_apply.a{a}_offset_cnt"),
-                       _x3(sig, "gyro_offset_apply.g{a}_offset_cnt"),
+    return Calibration(_last(sig, own["accel"]), _last(sig, own["gyro"]),
                        mag("mmc"), mag("bm"), n_still, tuple(notes))
 
 
@@ -162,25 +172,20 @@ def run_float_model(design: Design, run: PlantRun) -> FloatRun:
     One walk of the signal flow (:func:`inclino.models.system_run.run_system`) over
     the instances the results need; the signals are renamed to the float run's.
     """
-    by = _calibrated_by(design, run)
+    system_insts = system(design)
+    by = _calibrated_by(design, run, system_insts)
+    part_of = {i.name: i.calibrates for i in system_insts if i.calibrates}
     names: dict[str, str] = {}
-    names |= {f"accel_cal_{a}_cnt": f"{by['accel']}.a{a}_cal_cnt" for a in "xyz"}
-    names |= {f"gyro_cal_{a}_cnt": f"gyro_offset_apply.g{a}_cal_cnt" for a in "xyz"}
-    names |= {f"gyro_{a}_dps": f"gyro_to_dps.g{a}_dps" for a in "xyz"}
-    names |= {f"{k}_deg": f"attitude.{k}_deg" for k in ("roll", "pitch", "tilt")}
-    for part in ("mmc", "bm"):
-        names |= {f"{part}_cal_{a}_cnt": f"{by[part]}.m{a}_cal_cnt" for a in "xyz"}
-        names[f"azimuth_{part}_deg"] = f"{part}_azimuth.azimuth_deg"
-    names["azimuth_tilt_comp_deg"] = "tilt_heading.azimuth_deg"
-    names["azimuth_gyro_rect_deg"] = "gyro_rect.azimuth_deg"
-    names["azimuth_gyro_trap_deg"] = "gyro_trap.azimuth_deg"
-    names["azimuth_filter_deg"] = "comp_filter.azimuth_deg"
-    cal_refs = ["accel_offset_apply.ax_offset_cnt", "gyro_offset_apply.gx_offset_cnt",
-                "mmc_calibrate.offset_x_cnt", "bm_calibrate.offset_x_cnt"]
+    for inst in system_insts:
+        if inst.name in part_of and by[part_of[inst.name]] != inst.name:
+            continue  # a calibration the run does not use
+        names |= {fname: f"{inst.name}.{out}" for out, fname in inst.float_names.items()}
+    cal_refs = [f"{i.name}.{p}" for i in _own_calibration(system_insts).values()
+                for p in i.block.parameters]
     # the filter's held inputs start at the first inputs, as its azimuth starts at the
     # first MMC azimuth (the gyro azimuths' start, models/system.py)
-    insts = [replace(_rewired(i, by), initial_from=i.initial_from | _filter_holds(i))
-             for i in system(design)]
+    insts = [replace(_rewired(i, by, part_of), initial_from=i.initial_from | _filter_holds(i))
+             for i in system_insts]
     insts = _needed(insts, [*names.values(), *cal_refs])
     sig = run_system(design, run, insts).signals
     s = {k: sig[v] for k, v in names.items()}

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import fnmatch
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from .blocks import Block, ModelError
 from .catalog import all_blocks
@@ -48,6 +48,42 @@ class FreeParameter:
     hi: float
     default: float
     fit: str = ""
+
+
+@dataclass(frozen=True)
+class Reported:
+    """An output of the device that the accuracy report compares with the truth.
+
+    Attributes:
+        output: the block output.
+        key: its short name in the report ("filter", "tilt").
+        label: its line in the tables and plots.
+        truth: "azimuth" (wrap-aware error, on the flat-board azimuth tests) or
+            "tilt" (plain difference, on every test).
+        rank: its place in the tables (ascending).
+        rezero: also report the error minus its value at the first test sample
+            (a gyro azimuth has no north of its own).
+        original_pct: the original device's relative deviation (max %, mean %),
+            taken on ``relative_test`` (SYSTEM.md 5).
+        targets: (metric "max" | "mean", limit deg) the simulation must meet.
+    """
+
+    output: str
+    key: str
+    label: str
+    truth: str
+    rank: int = 0
+    rezero: bool = False
+    original_pct: tuple[float, float] | None = None
+    relative_test: str = ""
+    targets: tuple[tuple[str, float], ...] = ()
+
+    def __post_init__(self) -> None:
+        if self.truth not in ("azimuth", "tilt"):
+            raise ModelError(f"reported {self.key}: truth = {self.truth!r}")
+        for metric, _ in self.targets:
+            if metric not in ("max", "mean"):
+                raise ModelError(f"reported {self.key}: target metric {metric!r}")
 
 
 @dataclass(frozen=True)
@@ -81,6 +117,15 @@ class Instance:
             gives its unit, where the output's error is systematic downstream (an
             offset's rounding is a bias the gyro integrates, a hard-iron centre's
             rounding turns the azimuth).
+        float_names: output -> its name among the float model's signals
+            (models/pipeline.py ``FloatRun.signals``, e.g. "azimuth_mmc_deg").
+        calibrates: the sensor part whose raw counts the instance calibrates
+            ("accel", "gyro", "mmc", "bm"), or "": the float model picks one such
+            instance per part (the design's, or the device's own when a host fit
+            cannot be made on a run).
+        reported: the outputs the accuracy report and the design report show.
+        update_output: an output of the device's per-sample update (what the
+            float baseline of verification/float_baseline.py computes).
     """
 
     name: str
@@ -96,6 +141,10 @@ class Instance:
     phase: str = "sample"
     initial_from: dict[str, str] = field(default_factory=dict)
     error_targets: dict[str, float] = field(default_factory=dict)
+    float_names: dict[str, str] = field(default_factory=dict)
+    calibrates: str = ""
+    reported: tuple[Reported, ...] = ()
+    update_output: bool = False
 
 
 def raw_sources(design: Design) -> dict[str, Source]:
@@ -295,8 +344,74 @@ def system(design: Design) -> list[Instance]:
             initial_from=start | {k: v for k, v in holds.items() if k in cf_states},
         )
     )
+    out = [_with_display(i) for i in out]
     _check(out, design)
     return out
+
+
+def _xyz_names(fmt_out: str, fmt_float: str) -> dict[str, str]:
+    return {fmt_out.format(a=a): fmt_float.format(a=a) for a in "xyz"}
+
+
+#: the float model's names, the calibrated part and the reported outputs of each
+#: instance (the display metadata downstream reads: nothing there names instances)
+_DISPLAY: dict[str, dict[str, object]] = {
+    "accel_offset_apply": {"calibrates": "accel",
+                           "float_names": _xyz_names("a{a}_cal_cnt", "accel_cal_{a}_cnt")},
+    "accel_calibrate": {"calibrates": "accel",
+                        "float_names": _xyz_names("a{a}_cal_cnt", "accel_cal_{a}_cnt")},
+    "gyro_offset_apply": {"calibrates": "gyro",
+                          "float_names": _xyz_names("g{a}_cal_cnt", "gyro_cal_{a}_cnt")},
+    "gyro_to_dps": {"float_names": _xyz_names("g{a}_dps", "gyro_{a}_dps")},
+    "attitude": {
+        "float_names": {f"{k}_deg": f"{k}_deg" for k in ("roll", "pitch", "tilt")},
+        "reported": (Reported("tilt_deg", "tilt", "tilt, accelerometer (2.7)", "tilt", rank=6,
+                              original_pct=(11.0, 0.15), relative_test="set_tilts",
+                              targets=(("max", 0.5),)),),
+        "update_output": True,
+    },
+    **{f"{p}{k}": {"calibrates": p, "float_names": _xyz_names("m{a}_cal_cnt",
+                                                              f"{p}_cal_{{a}}_cnt")}
+       for p in ("mmc", "bm") for k in ("_calibrate", "_calibrate_matrix")},
+    "mmc_azimuth": {
+        "float_names": {"azimuth_deg": "azimuth_mmc_deg"},
+        "reported": (Reported("azimuth_deg", "mmc", "azimuth, MMC alone", "azimuth", rank=1,
+                              original_pct=(12.0, 2.6), relative_test="set_angles"),),
+        "update_output": True,
+    },
+    "bm_azimuth": {
+        "float_names": {"azimuth_deg": "azimuth_bm_deg"},
+        "reported": (Reported("azimuth_deg", "bm", "azimuth, BM alone", "azimuth", rank=2,
+                              original_pct=(-85.0, -5.5), relative_test="set_angles"),),
+    },
+    "tilt_heading": {"float_names": {"azimuth_deg": "azimuth_tilt_comp_deg"},
+                     "update_output": True},
+    "gyro_rect": {
+        "float_names": {"azimuth_deg": "azimuth_gyro_rect_deg"},
+        "reported": (Reported("azimuth_deg", "gyro_rect", "azimuth, gyro rectangle (2.9)",
+                              "azimuth", rank=4, rezero=True),),
+        "update_output": True,
+    },
+    "gyro_trap": {
+        "float_names": {"azimuth_deg": "azimuth_gyro_trap_deg"},
+        "reported": (Reported("azimuth_deg", "gyro_trap", "azimuth, gyro trapezoid (2.10)",
+                              "azimuth", rank=5, rezero=True),),
+        "update_output": True,
+    },
+    "comp_filter": {
+        "float_names": {"azimuth_deg": "azimuth_filter_deg"},
+        "reported": (Reported("azimuth_deg", "filter", "azimuth, complementary filter",
+                              "azimuth", rank=3, original_pct=(-11.0, -1.8),
+                              relative_test="set_angles",
+                              targets=(("max", 1.0), ("mean", 0.3))),),
+        "update_output": True,
+    },
+}
+
+
+def _with_display(inst: Instance) -> Instance:
+    extra = _DISPLAY.get(inst.name)
+    return replace(inst, **extra) if extra else inst  # type: ignore[arg-type]
 
 
 def accel_calibration(design: Design) -> str:
