@@ -182,10 +182,7 @@ def run_float_model(design: Design, run: PlantRun) -> FloatRun:
         names |= {fname: f"{inst.name}.{out}" for out, fname in inst.float_names.items()}
     cal_refs = [f"{i.name}.{p}" for i in _own_calibration(system_insts).values()
                 for p in i.block.parameters]
-    # the filter's held inputs start at the first inputs, as its azimuth starts at the
-    # first MMC azimuth (the gyro azimuths' start, models/system.py)
-    insts = [replace(_rewired(i, by, part_of), initial_from=i.initial_from | _filter_holds(i))
-             for i in system_insts]
+    insts = [_rewired(i, by, part_of) for i in system_insts]
     insts = _needed(insts, [*names.values(), *cal_refs])
     sig = run_system(design, run, insts).signals
     s = {k: sig[v] for k, v in names.items()}
@@ -195,8 +192,3 @@ def run_float_model(design: Design, run: PlantRun) -> FloatRun:
     return FloatRun(run, calibrate(design, run, sig), s)
 
 
-def _filter_holds(inst: Instance) -> dict[str, str]:
-    if inst.name != "comp_filter":
-        return {}
-    holds = {"mag_hold_deg": inst.inputs["mag_azimuth_deg"], "gz_hold_dps": inst.inputs["gz_dps"]}
-    return {k: v for k, v in holds.items() if k in inst.block.states}
