@@ -203,7 +203,8 @@ def _block_files(design: Design, irs: list[BlockIR], insts: list[Instance],
     """inc_<instance>.h/.c of every instance, inc_<shared>.h/.c of every shared step,
     and the default-parameter data of inc_defaults.c."""
     env = environment()
-    sources = block_sources(design)
+    sources = block_sources(design) | {i.block.name: i.block.source for i in insts
+                                       if i.block.source}
     by_name = {i.name: i for i in insts}
     step_of = {name: st for st in steps for name in st.instances}
     files: dict[str, str] = {}

@@ -166,9 +166,19 @@ def cmd_tune(args: argparse.Namespace) -> int:
 _COEF_RE = re.compile(r"\b(b0|b1|g0|g1)=([-+0-9.eE]+)")
 
 
+def filter_instance() -> str:
+    """The complementary filter's instance: the one the report shows as "filter"
+    (models/system.py Instance.reported)."""
+    from inclino.models.design import load_design
+    from inclino.verification.accuracy import output_sources
+
+    return output_sources(load_design())["filter"].instance
+
+
 def filter_coefficients(manifest: dict[str, Any]) -> dict[str, float]:
-    """b0, b1, g0, g1 of the comp_filter block as the manifest (inc_blocks.h) states them."""
-    blk = next((b for b in manifest.get("blocks", []) if b.get("instance") == "comp_filter"), None)
+    """b0, b1, g0, g1 of the filter block as the manifest (inc_blocks.h) states them."""
+    name = filter_instance()
+    blk = next((b for b in manifest.get("blocks", []) if b.get("instance") == name), None)
     if blk is None:
         return {}
     return {k: float(v) for k, v in _COEF_RE.findall(blk.get("summary", ""))}
@@ -334,13 +344,13 @@ def cmd_retune(args: argparse.Namespace) -> int:
         a = f"{co[k]:.9g}" if k in co else "-"
         b = f"{cn[k]:.9g}" if k in cn else "-"
         print(f"    {k}: {a} -> {b}")
-    print("  filter formats (comp_filter):")
+    cf = filter_instance()
+    print(f"  filter formats ({cf}):")
     fo, fn = _signals(old_man), _signals(new_man)
-    for key in (k for k in fn if k.startswith("comp_filter.")):
+    for key in (k for k in fn if k.startswith(cf + ".")):
         a = fo.get(key, {}).get("format", {}).get("text", "-")
         b = fn[key]["format"]["text"]
-        print(f"    {key[len('comp_filter.'):]:<18} {a} -> {b}" + ("" if a != b else
-                                                                    " (unchanged)"))
+        print(f"    {key[len(cf) + 1:]:<18} {a} -> {b}" + ("" if a != b else " (unchanged)"))
     changes = manifest_changes(old_man, new_man) if old_man else ["  (no old manifest.json)"]
     print("  every changed format and error bound:" + ("" if changes else " none"))
     for ln in changes:

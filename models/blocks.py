@@ -60,6 +60,8 @@ class Block:
             non-constant is allowed there, ARCHITECTURE.md "Fixed-point rules").
         coefficients: the named constants of the Function, for the generated C's
             named constants (found in the graph by value, in the order listed).
+        source: the file that defines the block, for one outside the catalog's
+            modules (models/catalog.py names theirs).
     """
 
     name: str
@@ -73,6 +75,7 @@ class Block:
     angle_inputs: tuple[str, ...] = ()
     runs: str = "per_sample"
     coefficients: tuple[Coefficient, ...] = ()
+    source: str = ""
 
     def __post_init__(self) -> None:
         if self.runs not in ("per_sample", "per_batch"):

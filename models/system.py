@@ -468,6 +468,10 @@ def _check(instances: list[Instance], design: Design) -> None:
                 raise ModelError(f"instance {inst.name}: parameter {name} is not connected")
             if isinstance(ref, str) and ref not in known:
                 raise ModelError(f"instance {inst.name}: parameter {name} <- {ref}: no such signal")
+        for o in [*inst.float_names, *(r.output for r in inst.reported)]:
+            if o not in blk.outputs:
+                raise ModelError(f"instance {inst.name}: display metadata names {o}, "
+                                 "not an output of its block")
         known |= {f"{inst.name}.{o}" for o in blk.outputs}
 
 

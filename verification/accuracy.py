@@ -42,13 +42,14 @@ from inclino.codegen.twin import Twin
 from inclino.models import calibration
 from inclino.models.angles import angle_error
 from inclino.models.azimuth import compass_to_convention, mag_azimuth_deg
-from inclino.models.design import Design
+from inclino.models.blocks import ModelError
+from inclino.models.design import Design, load_design
 from inclino.models.ellipsoid import fit_ellipse
 from inclino.models.evaluate import evaluate_block
 from inclino.models.pipeline import CAL_TURN_LABEL, FloatRun, run_float_model
 from inclino.models.plant.scenario import PlantRun, load_scenario, run_plant
 from inclino.models.plant.sensors import IDENTITY3, ZERO3
-from inclino.models.system import instance, start_state
+from inclino.models.system import instance, start_state, system
 from inclino.verification.levels import ChainRun, StepFn, run_chain, to_real
 from numpy.typing import NDArray
 
@@ -61,52 +62,23 @@ AZIMUTH_TESTS = ("slow_two_turns", "set_angles", "gyro_1p5_turns", "fast_turn")
 TILT_TESTS = ("tilt_edge_turn", "set_tilts")
 ALL_TESTS = AZIMUTH_TESTS + TILT_TESTS
 
-AZIMUTH_OUTPUTS = ("mmc", "bm", "filter", "gyro_rect", "gyro_trap")
-GYRO_OUTPUTS = ("gyro_rect", "gyro_trap")
 LEVELS = ("L0", "L1")
 
 
 @dataclass(frozen=True)
 class OutputSource:
-    """Where one output is found at each level."""
+    """Where one output is found at each level, and how the report treats it
+    (from ``Instance.reported`` and ``Instance.float_names``, models/system.py)."""
 
     label: str
     float_signal: str  # key of FloatRun.signals
     instance: str  # chain instance (L1)
     chain_output: str
     angular: bool  # wrap-aware error (an azimuth)
-
-
-OUTPUTS: dict[str, OutputSource] = {
-    "mmc": OutputSource("azimuth, MMC alone", "azimuth_mmc_deg", "mmc_azimuth", "azimuth_deg",
-                        True),
-    "bm": OutputSource("azimuth, BM alone", "azimuth_bm_deg", "bm_azimuth", "azimuth_deg", True),
-    "filter": OutputSource("azimuth, complementary filter", "azimuth_filter_deg", "comp_filter",
-                           "azimuth_deg", True),
-    "gyro_rect": OutputSource("azimuth, gyro rectangle (2.9)", "azimuth_gyro_rect_deg",
-                              "gyro_rect", "azimuth_deg", True),
-    "gyro_trap": OutputSource("azimuth, gyro trapezoid (2.10)", "azimuth_gyro_trap_deg",
-                              "gyro_trap", "azimuth_deg", True),
-    "tilt": OutputSource("tilt, accelerometer (2.7)", "tilt_deg", "attitude", "tilt_deg", False),
-}
-
-#: outputs reported per test: every azimuth on the flat tests, the tilt everywhere
-TEST_OUTPUTS: dict[str, tuple[str, ...]] = {
-    **{t: (*AZIMUTH_OUTPUTS, "tilt") for t in AZIMUTH_TESTS},
-    **{t: ("tilt",) for t in TILT_TESTS},
-}
-
-#: the original's relative deviations (SYSTEM.md 5): output -> (max %, mean %)
-ORIGINAL_RELATIVE_PCT: dict[str, tuple[float, float]] = {
-    "mmc": (12.0, 2.6),
-    "bm": (-85.0, -5.5),
-    "tilt": (11.0, 0.15),
-    "filter": (-11.0, -1.8),
-}
-#: which set-angle test each relative deviation is taken on
-RELATIVE_TESTS: dict[str, str] = {
-    "mmc": "set_angles", "bm": "set_angles", "filter": "set_angles", "tilt": "set_tilts",
-}
+    rezero: bool = False  # also the error minus its first value (no north of its own)
+    original_pct: tuple[float, float] | None = None  # the original's (max %, mean %)
+    relative_test: str = ""  # the set-angle test the relative deviation is taken on
+    targets: tuple[tuple[str, float], ...] = ()  # (metric, limit deg)
 
 
 @dataclass(frozen=True)
@@ -119,11 +91,49 @@ class Target:
     tests: tuple[str, ...]
 
 
-TARGETS = (
-    Target("filter", "max", 1.0, AZIMUTH_TESTS),
-    Target("filter", "mean", 0.3, AZIMUTH_TESTS),
-    Target("tilt", "max", 0.5, ALL_TESTS),
-)
+def output_sources(design: Design) -> dict[str, OutputSource]:
+    """The reported outputs of the system, keyed as in the report, in table order."""
+    found: list[tuple[int, str, OutputSource]] = []
+    for inst in system(design):
+        for r in inst.reported:
+            if r.output not in inst.float_names:
+                raise ModelError(f"instance {inst.name}: reported output {r.output} has no "
+                                 "float name (Instance.float_names)")
+            found.append((r.rank, r.key, OutputSource(
+                r.label, inst.float_names[r.output], inst.name, r.output, r.truth == "azimuth",
+                r.rezero, r.original_pct, r.relative_test, r.targets)))
+    keys = [k for _, k, _ in found]
+    dup = sorted({k for k in keys if keys.count(k) > 1})
+    if dup:
+        raise ModelError(f"reported output key(s) {dup} used twice (Instance.reported)")
+    return {k: src for _, k, src in sorted(found, key=lambda t: t[0])}
+
+
+def test_outputs(outputs: Mapping[str, OutputSource]) -> dict[str, tuple[str, ...]]:
+    """Outputs reported per test: every azimuth on the flat tests, the tilts everywhere."""
+    az = tuple(k for k, s in outputs.items() if s.angular)
+    tilt = tuple(k for k, s in outputs.items() if not s.angular)
+    return {**{t: (*az, *tilt) for t in AZIMUTH_TESTS}, **{t: tilt for t in TILT_TESTS}}
+
+
+def targets_of(outputs: Mapping[str, OutputSource]) -> tuple[Target, ...]:
+    """The simulation targets: an azimuth's on the azimuth tests, a tilt's on all."""
+    return tuple(Target(k, metric, limit, AZIMUTH_TESTS if s.angular else ALL_TESTS)
+                 for k, s in outputs.items() for metric, limit in s.targets)
+
+
+#: the default design's reported outputs (models/system.py Instance.reported)
+OUTPUTS: dict[str, OutputSource] = output_sources(load_design())
+AZIMUTH_OUTPUTS = tuple(k for k, s in OUTPUTS.items() if s.angular)
+GYRO_OUTPUTS = tuple(k for k, s in OUTPUTS.items() if s.rezero)
+TEST_OUTPUTS: dict[str, tuple[str, ...]] = test_outputs(OUTPUTS)
+#: the original's relative deviations (SYSTEM.md 5): output -> (max %, mean %)
+ORIGINAL_RELATIVE_PCT: dict[str, tuple[float, float]] = {
+    k: s.original_pct for k, s in OUTPUTS.items() if s.original_pct is not None}
+#: which set-angle test each relative deviation is taken on
+RELATIVE_TESTS: dict[str, str] = {k: s.relative_test for k, s in OUTPUTS.items()
+                                  if s.original_pct is not None}
+TARGETS = targets_of(OUTPUTS)
 
 
 # --- metrics ------------------------------------------------------------------------
@@ -245,6 +255,7 @@ class ScenarioRun:
     plant: PlantRun
     floats: FloatRun
     chain: ChainRun | None = None
+    outputs: dict[str, OutputSource] = field(default_factory=lambda: dict(OUTPUTS))
 
     @property
     def mask(self) -> NDArray[np.bool_]:
@@ -252,11 +263,11 @@ class ScenarioRun:
 
     def truth(self, output: str) -> FloatArray:
         s = self.floats.signals
-        return s["truth_azimuth_deg"] if OUTPUTS[output].angular else s["truth_tilt_deg"]
+        return s["truth_azimuth_deg"] if self.outputs[output].angular else s["truth_tilt_deg"]
 
     def series(self, output: str, level: str) -> FloatArray:
         """The output over the whole run at ``level`` [deg]."""
-        src = OUTPUTS[output]
+        src = self.outputs[output]
         if level == "L0":
             return self.floats.signals[src.float_signal]
         if self.chain is None:
@@ -271,7 +282,7 @@ class ScenarioRun:
     def set_values(self, output: str, convention: str) -> FloatArray:
         """Set angles per sample in the output's convention (NaN while moving)."""
         sv = self.plant.trace.set_value_deg
-        if not OUTPUTS[output].angular:
+        if not self.outputs[output].angular:
             return sv
         out = np.full(sv.shape, np.nan)
         ok = np.isfinite(sv)
@@ -292,11 +303,12 @@ def run_tests(
     irs = lower_system(design) if fixed_point else []
     step_for = twin_steps(irs) if fixed_point else None
     runs: dict[str, ScenarioRun] = {}
+    outputs = output_sources(design)
     for name in names:
         plant = run_plant(load_scenario(name), design)
         floats = run_float_model(design, plant)
         chain = run_chain(design, irs, plant, step_for=step_for) if fixed_point else None
-        runs[name] = ScenarioRun(name, plant, floats, chain)
+        runs[name] = ScenarioRun(name, plant, floats, chain, outputs)
     return runs
 
 
@@ -385,6 +397,12 @@ class Report:
     filter_study: list[FilterVariant] = field(default_factory=list)
     tilt_budget: list[TiltBudgetRow] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
+    outputs: dict[str, OutputSource] = field(default_factory=lambda: dict(OUTPUTS))
+    target_defs: tuple[Target, ...] = TARGETS
+
+    @property
+    def test_outputs(self) -> dict[str, tuple[str, ...]]:
+        return test_outputs(self.outputs)
 
     def row(self, test: str, output: str, level: str) -> OutputAccuracy:
         return next(
@@ -404,14 +422,14 @@ def _accuracy_rows(run: ScenarioRun, levels: tuple[str, ...]) -> list[OutputAccu
     rows = []
     mask = run.mask
     first = int(np.flatnonzero(mask)[0])
-    for output in TEST_OUTPUTS[run.name]:
+    for output in test_outputs(run.outputs)[run.name]:
         truth = run.truth(output)
-        angular = OUTPUTS[output].angular
+        angular = run.outputs[output].angular
         for level in levels:
             meas = run.series(output, level)
             stats = error_stats(meas, truth, mask, angular)
             rez = None
-            if output in GYRO_OUTPUTS:
+            if run.outputs[output].rezero:
                 err = signed_error(meas, truth, angular)
                 rez_err = np.asarray(angle_error(err, np.full(err.shape, err[first])))
                 rez = error_stats(rez_err, np.zeros_like(rez_err), mask, False)
@@ -420,18 +438,19 @@ def _accuracy_rows(run: ScenarioRun, levels: tuple[str, ...]) -> list[OutputAccu
 
 
 def _relative_rows(
-    runs: Mapping[str, ScenarioRun], levels: tuple[str, ...], convention: str
+    runs: Mapping[str, ScenarioRun], levels: tuple[str, ...], convention: str,
+    outputs: Mapping[str, OutputSource],
 ) -> list[RelativeRow]:
     rows = []
-    for output, test in RELATIVE_TESTS.items():
-        if test not in runs:
+    for output, src in outputs.items():
+        test = src.relative_test
+        if src.original_pct is None or test not in runs:
             continue
         run = runs[test]
         sv = run.set_values(output, convention)
         for level in levels:
-            dev = relative_deviation(run.series(output, level), sv, run.mask,
-                                     OUTPUTS[output].angular)
-            omax, omean = ORIGINAL_RELATIVE_PCT[output]
+            dev = relative_deviation(run.series(output, level), sv, run.mask, src.angular)
+            omax, omean = src.original_pct
             rows.append(RelativeRow(output, level, test, dev, omax, omean))
     return rows
 
@@ -476,7 +495,7 @@ def filter_study(
                 design,
                 filter=dataclasses.replace(design.filter, crossover_hz=fc, discretisation=disc),
             )
-            cf = instance(d, "comp_filter")
+            cf = instance(d, output_sources(d)["filter"].instance)
             for cal in ("per-axis", "ellipse"):
                 mx: dict[str, float] = {}
                 mn: dict[str, float] = {}
@@ -539,11 +558,13 @@ def accuracy_report(
         runs = run_tests(design, fixed_point=fixed_point)
     conv = design.output.azimuth_convention
     levels = ("L0", "L1") if all(r.chain is not None for r in runs.values()) else ("L0",)
-    rep = Report(design.filter.crossover_hz, design.filter.discretisation, conv, tuple(runs))
+    outputs = output_sources(design)
+    rep = Report(design.filter.crossover_hz, design.filter.discretisation, conv, tuple(runs),
+                 outputs=outputs, target_defs=targets_of(outputs))
     for run in runs.values():
         rep.rows += _accuracy_rows(run, levels)
-    rep.relative = _relative_rows(runs, levels, conv)
-    for tgt in TARGETS:
+    rep.relative = _relative_rows(runs, levels, conv, outputs)
+    for tgt in rep.target_defs:
         for test in tgt.tests:
             if test not in runs:
                 continue
@@ -588,8 +609,9 @@ def _table(header: list[str], rows: list[list[str]]) -> str:
 def _study_lines(rep: Report) -> list[str]:
     if not rep.filter_study:
         return []
-    fmax = next(t.limit_deg for t in TARGETS if (t.output, t.metric) == ("filter", "max"))
-    fmean = next(t.limit_deg for t in TARGETS if (t.output, t.metric) == ("filter", "mean"))
+    defs = rep.target_defs
+    fmax = next(t.limit_deg for t in defs if (t.output, t.metric) == ("filter", "max"))
+    fmean = next(t.limit_deg for t in defs if (t.output, t.metric) == ("filter", "mean"))
     lines = ["", f"Filter study (float model; worst of {', '.join(AZIMUTH_TESTS)}; "
              f"targets max <= {fmax:g}, mean <= {fmean:g} deg):"]
     rows = []
@@ -646,8 +668,8 @@ def format_table(report: Report) -> str:
         header += [f"{level} re-zeroed max" for level in lv]
     rows = []
     for test in report.tests:
-        for output in TEST_OUTPUTS[test]:
-            cells = [test, OUTPUTS[output].label]
+        for output in report.test_outputs[test]:
+            cells = [test, report.outputs[output].label]
             rs = [report.row(test, output, level) for level in lv]
             for r in rs:
                 cells += [_f(r.stats.max_deg), _f(r.stats.mean_deg)]
@@ -668,7 +690,7 @@ def format_table(report: Report) -> str:
     for r in report.relative:
         d = r.deviation
         rel_rows.append([
-            OUTPUTS[r.output].label, r.level, r.test, str(d.set_deg.size),
+            report.outputs[r.output].label, r.level, r.test, str(d.set_deg.size),
             f"{d.max_pct:+.2f}", f"{d.mean_pct:+.3f}", f"{d.mean_abs_pct:.3f}",
             f"{r.original_max_pct:+g}", f"{r.original_mean_pct:+g}",
         ])

@@ -15,9 +15,15 @@ import casadi as ca
 from inclino.models.design import Design, load_design
 from inclino.models.system import system
 
-#: what the per-sample update computes (the device's outputs)
-UPDATE_OUTPUTS = ("attitude", "mmc_azimuth", "tilt_heading", "gyro_rect", "gyro_trap",
-                  "comp_filter")
+
+def update_outputs(design: Design) -> tuple[str, ...]:
+    """What the per-sample update computes: the device's outputs (the instances
+    models/system.py marks ``update_output``)."""
+    return tuple(i.name for i in system(design) if i.update_output)
+
+
+#: the device's outputs of the default design
+UPDATE_OUTPUTS = update_outputs(load_design())
 
 
 def update_instances(design: Design) -> tuple[str, ...]:
@@ -26,7 +32,7 @@ def update_instances(design: Design) -> tuple[str, ...]:
     insts = system(design)
     by_name = {i.name: i for i in insts}
     need: set[str] = set()
-    stack = list(UPDATE_OUTPUTS)
+    stack = list(update_outputs(design))
     while stack:
         name = stack.pop()
         if name in need:
@@ -47,6 +53,7 @@ def update_function(design: Design) -> ca.Function:
     """One SX Function: raw counts, calibration parameters and state -> the outputs."""
     insts = {i.name: i for i in system(design)}
     update = update_instances(design)
+    shown = set(update_outputs(design))
     env: dict[str, ca.SX] = {}
     ins: dict[str, ca.SX] = {}
     outs: dict[str, ca.SX] = {}
@@ -74,7 +81,7 @@ def update_function(design: Design) -> ca.Function:
         res = blk.function(**args)
         for k, v in res.items():
             env[f"{name}.{k}"] = v
-            if name in UPDATE_OUTPUTS or k in blk.states:
+            if name in shown or k in blk.states:
                 outs[f"{name}_{k}"] = v
     return ca.Function("inc_float_update", list(ins.values()), list(outs.values()),
                        list(ins), list(outs))

@@ -189,7 +189,6 @@ def figures(data: ReportData) -> dict[str, str]:
 
 def render(data: ReportData, figs: dict[str, str] | None = None) -> str:
     """The report page (HTML, self-contained); ``figs`` reuses :func:`figures` of ``data``."""
-    from .accuracy import OUTPUTS, TARGETS, TEST_OUTPUTS
     from .peers import PEER_LABELS
 
     return _environment().get_template(TEMPLATE).render(
@@ -197,9 +196,9 @@ def render(data: ReportData, figs: dict[str, str] | None = None) -> str:
         design=data.design,
         figures=figures(data) if figs is None else figs,
         sections=SECTIONS,
-        outputs=OUTPUTS,
-        test_outputs=TEST_OUTPUTS,
-        targets=TARGETS,
+        outputs=data.accuracy.outputs,
+        test_outputs=data.accuracy.test_outputs,
+        targets=data.accuracy.target_defs,
         peer_labels=PEER_LABELS,
         turn_tests=TURN_TESTS,
     )
