@@ -62,6 +62,9 @@ class Block:
             named constants (found in the graph by value, in the order listed).
         source: the file that defines the block, for one outside the catalog's
             modules (models/catalog.py names theirs).
+        ordered: (lo, hi, span) signal pairs (inputs or states) with lo <= hi, and
+            hi - lo >= span, in every call the device makes (a min and a max).
+        at_least: input -> its least value in every call (a count it divides by).
     """
 
     name: str
@@ -76,10 +79,20 @@ class Block:
     runs: str = "per_sample"
     coefficients: tuple[Coefficient, ...] = ()
     source: str = ""
+    ordered: tuple[tuple[str, str, float], ...] = ()
+    at_least: dict[str, float] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if self.runs not in ("per_sample", "per_batch"):
             raise ModelError(f"block {self.name}: runs = {self.runs!r}")
+        for lo, hi, _ in self.ordered:
+            for n in (lo, hi):
+                if n not in self.function.name_in() and n not in self.states:
+                    raise ModelError(f"block {self.name}: ordered signal {n!r} is not an "
+                                     "input or a state")
+        for n in self.at_least:
+            if n not in self.function.name_in():
+                raise ModelError(f"block {self.name}: at_least input {n!r} is not an input")
         for c in self.coefficients:
             if not c.name.isidentifier():
                 raise ModelError(f"block {self.name}: coefficient name {c.name!r}")

@@ -423,6 +423,7 @@ def accel_offset_finalize(design: Design) -> Block:
     return Block(
         name="accel_offset_finalize",
         runs="per_batch",
+        at_least={"n": 1.0},
         function=scalar_function("accel_offset_finalize", inputs, outputs),
         equations=("(1.4)",),
         summary=f"accelerometer offsets = mean at rest, {g_axis} less 1 g",
@@ -443,6 +444,7 @@ def gyro_offset_finalize() -> Block:
     return Block(
         name="gyro_offset_finalize",
         runs="per_batch",
+        at_least={"n": 1.0},
         function=scalar_function("gyro_offset_finalize", inputs, outputs),
         equations=("(1.8)",),
         summary="gyroscope offsets = mean at rest",
@@ -511,6 +513,7 @@ def mag_minmax_accumulate() -> Block:
         summary="running per-axis min and max of magnetometer samples over a turn",
         units={n: "count" for n in [*sample, *prev, *outputs]},
         states={out: f"{out}_prev" for out in outputs},
+        ordered=tuple((f"min_{a}_cnt", f"max_{a}_cnt", 0.0) for a in AXES),
     )
 
 
@@ -546,6 +549,7 @@ def mag_hard_iron_finalize() -> Block:
         equations=("(1.11)",),
         summary="hard-iron offsets = (max + min) / 2",
         units={n: "count" for n in [*inputs, *outputs]},
+        ordered=tuple((f"min_{a}_cnt", f"max_{a}_cnt", 0.0) for a in AXES),
     )
 
 
@@ -576,6 +580,8 @@ def mag_soft_iron_finalize(axes: MagAxes = "xyz") -> Block:
         equations=("(1.19)", "(1.20)", "(1.21)"),
         summary=f"per-axis soft-iron scales avg / delta over {', '.join(use)}",
         units=units,
+        # a span the scales' design range admits (a turn spans at least 400 counts)
+        ordered=tuple((f"min_{a}_cnt", f"max_{a}_cnt", 400.0) for a in use),
     )
 
 

@@ -127,6 +127,10 @@ class Instance:
         reported: the outputs the accuracy report and the design report show.
         update_output: an output of the device's per-sample update (what the
             float baseline of verification/float_baseline.py computes).
+        operating_model: how the inputs of its atan2s arise under the [operating]
+            conditions: "gravity" (accelerometer counts of a board orientation),
+            "flat_field" (a horizontal field in the board's x-y plane) or
+            "tilted_field" (both, the board tilted up to pitch_max_deg); "" none.
     """
 
     name: str
@@ -146,6 +150,7 @@ class Instance:
     calibrates: str = ""
     reported: tuple[Reported, ...] = ()
     update_output: bool = False
+    operating_model: str = ""
 
 
 def raw_sources(design: Design) -> dict[str, Source]:
@@ -370,6 +375,7 @@ _DISPLAY: dict[str, dict[str, object]] = {
                               original_pct=(11.0, 0.15), relative_test="set_tilts",
                               targets=(("max", 0.5),)),),
         "update_output": True,
+        "operating_model": "gravity",
     },
     **{f"{p}{k}": {"calibrates": p, "float_names": _xyz_names("m{a}_cal_cnt",
                                                               f"{p}_cal_{{a}}_cnt")}
@@ -379,14 +385,16 @@ _DISPLAY: dict[str, dict[str, object]] = {
         "reported": (Reported("azimuth_deg", "mmc", "azimuth, MMC alone", "azimuth", rank=1,
                               original_pct=(12.0, 2.6), relative_test="set_angles"),),
         "update_output": True,
+        "operating_model": "flat_field",
     },
     "bm_azimuth": {
         "float_names": {"azimuth_deg": "azimuth_bm_deg"},
         "reported": (Reported("azimuth_deg", "bm", "azimuth, BM alone", "azimuth", rank=2,
                               original_pct=(-85.0, -5.5), relative_test="set_angles"),),
+        "operating_model": "flat_field",
     },
     "tilt_heading": {"float_names": {"azimuth_deg": "azimuth_tilt_comp_deg"},
-                     "update_output": True},
+                     "update_output": True, "operating_model": "tilted_field"},
     "gyro_rect": {
         "float_names": {"azimuth_deg": "azimuth_gyro_rect_deg"},
         "reported": (Reported("azimuth_deg", "gyro_rect", "azimuth, gyro rectangle (2.9)",

@@ -79,26 +79,35 @@ def _quant(s, value):
     return int(min(max(round(value / s.fmt.scale), s.fmt.raw_min), s.fmt.raw_max))
 
 
-def _physical_inputs(design, ir, rng):
-    """Inputs of the atan2 blocks built from a board orientation that meets [operating]."""
+def _field_sensor(inst, by_name):
+    """The magnetometer ("mmc", "bm") whose raw counts feed ``inst``'s field inputs."""
+    ref = inst.inputs["mx_cnt"]
+    while not ref.startswith("raw."):
+        ref = next(iter(by_name[ref.split(".", 1)[0]].inputs.values()))
+    return ref.split(".", 1)[1].split("_", 1)[0]
+
+
+def _physical_inputs(design, ir, inst, by_name, rng):
+    """Inputs of the atan2 blocks built from a board orientation that meets [operating]
+    (the instance's ``operating_model``, models/system.py)."""
     op = design.operating
+    model = inst.operating_model
     lsb_g = design.accel.lsb_per_g
     sig = {s.name: s for s in ir.inputs}
     h = rng.uniform(0, 360)
-    pitch_max = op.pitch_max_deg if ir.instance == "tilt_heading" else 180.0
+    pitch_max = op.pitch_max_deg if model == "tilted_field" else 180.0
     a = rng.uniform(-min(pitch_max, 89.0), min(pitch_max, 89.0))
-    b = rng.uniform(-180, 180) if ir.instance != "mmc_azimuth" else 0.0
+    b = rng.uniform(-180, 180) if model != "flat_field" else 0.0
     r = body_to_world(h, a, b)
     g = rng.uniform(op.accel_min_g, 1.9) * lsb_g
     acc = g * (r.T @ np.array([0.0, 0.0, 1.0]))
-    cpg = design.mmc5633.counts_per_gauss if not ir.instance.startswith("bm") else \
-        design.bm1422.lsb_per_ut
-    h_min = (op.mmc_horizontal_min_gauss if not ir.instance.startswith("bm")
-             else op.bm_horizontal_min_ut)
+    bm = model != "gravity" and _field_sensor(inst, by_name) == "bm"
+    cpg = design.bm1422.lsb_per_ut if bm else design.mmc5633.counts_per_gauss
+    h_min = op.bm_horizontal_min_ut if bm else op.mmc_horizontal_min_gauss
     h_mag = rng.uniform(h_min, 3 * h_min) * cpg
     v_mag = rng.uniform(-2, 2) * h_mag
     mag = r.T @ np.array([0.0, h_mag, v_mag])
-    if ir.instance.endswith("azimuth"):
+    if model == "flat_field":
         # a flat board's (2.12): the horizontal field is x, y
         mag = np.array([-h_mag * math.sin(math.radians(h)), h_mag * math.cos(math.radians(h)), 0])
     values = {"ax_cnt": acc[0], "ay_cnt": acc[1], "az_cnt": acc[2],
@@ -106,17 +115,36 @@ def _physical_inputs(design, ir, rng):
     return {n: _quant(s, values[n]) for n, s in sig.items()}
 
 
-PHYSICAL = {"attitude", "mmc_azimuth", "bm_azimuth", "tilt_heading"}
+def _in_contract(ir, blk, rows, state):
+    """Random rows and state made to meet the block's contract (Block.ordered, at_least)."""
+    sig = {s.name: s for s in ir.inputs}
+    for lo, hi, span_real in blk.ordered:
+        if lo in state:  # a min and a max state: min <= max, as the running state is
+            state[lo], state[hi] = sorted((state[lo], state[hi]))
+            continue
+        span = math.ceil(span_real / sig[hi].fmt.scale)  # in raw steps
+        for row in rows:
+            lo_, hi_ = sorted((row[lo], row[hi]))
+            if span:
+                hi_ = lo_ + max(hi_ - lo_, span)
+                hi_ = min(hi_, raw_range(sig[hi])[1])
+                lo_ = hi_ - max(hi_ - lo_, span)
+            row[lo], row[hi] = lo_, hi_
+    for name, least in blk.at_least.items():
+        for row in rows:
+            row[name] = max(row[name], math.ceil(least / sig[name].fmt.scale))
 
 
 @pytest.mark.parametrize("instance", [i.name for i in system(load_design())])
 def test_bounds_hold_on_random_inputs(design, exp, twins, instance):
     ir = next(i for i in exp.irs if i.instance == instance)
-    blk = next(i.block for i in system(design) if i.name == instance)
+    by_name = {i.name: i for i in system(design)}
+    inst = by_name[instance]
+    blk = inst.block
     rng = np.random.default_rng(sum(map(ord, instance)))
     n = 400
-    if instance in PHYSICAL:
-        rows = [_physical_inputs(design, ir, rng) for _ in range(n)]
+    if inst.operating_model:
+        rows = [_physical_inputs(design, ir, inst, by_name, rng) for _ in range(n)]
     else:
         rows = []
         for k in range(n):
@@ -135,24 +163,7 @@ def test_bounds_hold_on_random_inputs(design, exp, twins, instance):
     for o, s in zip(ir.state_pairs, ir.states, strict=True):
         lo, hi = raw_range(s)
         state[o] = int(rng.integers(lo, hi + 1))
-    if instance.endswith("_minmax"):
-        # min <= max, as the running state always is
-        for a in "xyz":
-            lo_, hi_ = sorted((state[f"min_{a}_cnt"], state[f"max_{a}_cnt"]))
-            state[f"min_{a}_cnt"], state[f"max_{a}_cnt"] = lo_, hi_
-    if instance.endswith("_offset_finalize"):
-        for row in rows:
-            row["n"] = max(row["n"], 1)
-    if instance.endswith("_soft_iron") or instance.endswith("_hard_iron"):
-        for row in rows:
-            for a in "xy" if instance.endswith("_soft_iron") else "xyz":
-                lo_, hi_ = sorted((row[f"min_{a}_cnt"], row[f"max_{a}_cnt"]))
-                if instance.endswith("_soft_iron"):
-                    hi_ = lo_ + max(hi_ - lo_, 400)  # a span the scales' design range admits
-                    hi_ = min(hi_, raw_range(next(s for s in ir.inputs
-                                                    if s.name == f"max_{a}_cnt"))[1])
-                    lo_ = hi_ - max(hi_ - lo_, 400)
-                row[f"min_{a}_cnt"], row[f"max_{a}_cnt"] = lo_, hi_
+    _in_contract(ir, blk, rows, state)
     twin = twins[instance]
     st = dict(state)
     fixed: dict[str, list[int]] = {s.name: [] for s in ir.outputs}
