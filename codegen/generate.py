@@ -10,7 +10,7 @@ from __future__ import annotations
 import functools
 import hashlib
 import json
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -117,55 +117,49 @@ def _signal_json(s: Signal) -> dict[str, object]:
     return d
 
 
+def _block_json(ir: BlockIR, inst: Instance, shared: SharedStep | None) -> dict[str, object]:
+    """One instance's manifest entry: files, functions, signals with their sources."""
+    files = [f"inc_{ir.instance}.h", f"inc_{ir.instance}.c"]
+    if shared is not None:
+        files += [f"inc_{shared.name}.h", f"inc_{shared.name}.c"]
+
+    def param_source(name: str) -> str:
+        ref = inst.parameters[name]
+        return ref if isinstance(ref, str) else "free"
+
+    return {
+        "instance": ir.instance,
+        "block": ir.block,
+        "equations": list(ir.equations),
+        "summary": ir.summary,
+        "runs": ir.runs,
+        "files": files,
+        "functions": {
+            "init": f"inc_{ir.instance}_init" if ir.states else None,
+            "step": f"inc_{ir.instance}_step",
+        }
+        | ({"shared_step": f"inc_{shared.name}_step"} if shared else {}),
+        "inputs": [_signal_json(s) | {"source": inst.inputs[s.name]} for s in ir.inputs],
+        "params": [_signal_json(s) | {"source": param_source(s.name)} for s in ir.params],
+        "states": [
+            _signal_json(s)
+            | {"initial": inst.initial_state.get(o, 0.0)}
+            | ({"initial_from": inst.initial_from[o]} if o in inst.initial_from else {})
+            for o, s in zip(ir.state_pairs, ir.states, strict=True)
+        ],
+        "outputs": [_signal_json(s) for s in ir.outputs],
+        "operating": ir.operating,
+        "ops": len(ir.ops),
+        "kernels": sorted(ir.kernels),
+        "notes": ir.notes,
+    }
+
+
 def manifest(design: Design, irs: list[BlockIR], insts: list[Instance],
-             steps: list[SharedStep] = ()) -> dict[str, object]:  # type: ignore[assignment]
+             steps: Sequence[SharedStep] = ()) -> dict[str, object]:
     by_name = {i.name: i for i in insts}
     step_of = {name: st for st in steps for name in st.instances}
-    blocks = []
-    for ir in irs:
-        inst = by_name[ir.instance]
-        shared = step_of.get(ir.instance)
-        files = [f"inc_{ir.instance}.h", f"inc_{ir.instance}.c"]
-        if shared is not None:
-            files += [f"inc_{shared.name}.h", f"inc_{shared.name}.c"]
-        blocks.append(
-            {
-                "instance": ir.instance,
-                "block": ir.block,
-                "equations": list(ir.equations),
-                "summary": ir.summary,
-                "runs": ir.runs,
-                "files": files,
-                "functions": {
-                    "init": f"inc_{ir.instance}_init" if ir.states else None,
-                    "step": f"inc_{ir.instance}_step",
-                }
-                | ({"shared_step": f"inc_{shared.name}_step"} if shared else {}),
-                "inputs": [_signal_json(s) | {"source": inst.inputs[s.name]} for s in ir.inputs],
-                "params": [
-                    _signal_json(s)
-                    | {
-                        "source": (
-                            inst.parameters[s.name]
-                            if isinstance(inst.parameters[s.name], str)
-                            else "free"
-                        )
-                    }
-                    for s in ir.params
-                ],
-                "states": [
-                    _signal_json(s)
-                    | {"initial": inst.initial_state.get(o, 0.0)}
-                    | ({"initial_from": inst.initial_from[o]} if o in inst.initial_from else {})
-                    for o, s in zip(ir.state_pairs, ir.states, strict=True)
-                ],
-                "outputs": [_signal_json(s) for s in ir.outputs],
-                "operating": ir.operating,
-                "ops": len(ir.ops),
-                "kernels": sorted(ir.kernels),
-                "notes": ir.notes,
-            }
-        )
+    blocks = [_block_json(ir, by_name[ir.instance], step_of.get(ir.instance)) for ir in irs]
     return {
         "generator": "inclino",
         "generator_version": GENERATOR_VERSION,
