@@ -93,6 +93,7 @@ static struct {
     uint32_t dropped0;
     bool stop;
     bool failed;
+    bool storing; /* a calibration save waits for its read-back pass */
     const char *fail_part;
     drv_status_t fail_status;
     inc_raw_t raw;
@@ -271,25 +272,55 @@ static void fail(const char *part, drv_status_t st)
     s_job.fail_status = st;
 }
 
+static void store_failed(drv_status_t st)
+{
+    app_line_t l;
+    app_line_begin(&l);
+    app_line_str(&l, "ERR eeprom ");
+    app_line_str(&l, drv_status_name(st));
+    app_line_str(&l, ": calibration in use but not stored");
+    (void)app_out_line(&l);
+}
+
+/* The save's first half (the page write); the read-back follows in a pass of
+ * its own (store_finish): both together would pass the 10 ms sample period. */
 static void store(void)
 {
-    const drv_status_t st = app_calstore_save(s_cal);
+    const drv_status_t st = app_calstore_save_start(s_cal);
+    if (st == DRV_OK) {
+        s_job.storing = true;
+    } else {
+        store_failed(st);
+    }
+}
+
+static void store_finish(void)
+{
+    const drv_status_t st = app_calstore_save_finish();
+    s_job.storing = false;
+    if (s_job.info->kind == K_ERASE) {
+        res_str("calibration_rewritten", (st == DRV_OK) ? "yes" : drv_status_name(st));
+        return;
+    }
     if (st == DRV_OK) {
         s_source = APP_CAL_SRC_EEPROM;
         res_str("stored", "yes");
         res_u32("generation", app_calstore_generation());
     } else {
-        app_line_t l;
-        app_line_begin(&l);
-        app_line_str(&l, "ERR eeprom ");
-        app_line_str(&l, drv_status_name(st));
-        app_line_str(&l, ": calibration in use but not stored");
-        (void)app_out_line(&l);
+        store_failed(st);
     }
 }
 
 /* --- chains (a..n) ------------------------------------------------------------ */
 
+/* The raw channel k read by chain c (its part is one of c->sensors)? */
+static bool reads_channel(const inc_chain_t *c, uint8_t k)
+{
+    return (c->sensors & INC_RAW_SENSOR[k]) != 0u;
+}
+
+/* "i,<outputs>"; exact output adds the raw counts the chain read ("raw_<channel>"):
+ * each row is then the chain's inputs and outputs, bit for bit. */
 static void chain_header(const inc_chain_t *c)
 {
     app_line_t l;
@@ -299,6 +330,12 @@ static void chain_header(const inc_chain_t *c)
     for (k = 0u; k < c->n_outputs; k++) {
         app_line_char(&l, ',');
         app_line_str(&l, c->outputs[k].name);
+    }
+    for (k = 0u; s_exact && k < INC_RAW_COUNT; k++) {
+        if (reads_channel(c, k)) {
+            app_line_str(&l, ",raw_");
+            app_line_str(&l, INC_RAW_NAMES[k]);
+        }
     }
     (void)app_out_line(&l);
 }
@@ -319,6 +356,12 @@ static void chain_sample(const inc_chain_t *c)
     for (k = 0u; k < c->n_outputs; k++) {
         app_line_char(&l, ',');
         app_line_field(&l, &s_job.out, &c->outputs[k], s_exact);
+    }
+    for (k = 0u; s_exact && k < INC_RAW_COUNT; k++) {
+        if (reads_channel(c, k)) {
+            app_line_char(&l, ',');
+            app_line_i32(&l, inc_raw_get(&s_job.raw, k));
+        }
     }
     (void)app_out_line(&l);
 }
@@ -738,8 +781,13 @@ static void erase_finish(void)
     res_str("erase", (st == DRV_OK) ? "ok" : drv_status_name(st));
     res_u32("erased_pages", s_job.u.erase.step / APP_CMD_ERASE_STEPS_PER_PAGE);
     if (st == DRV_OK && s_source == APP_CAL_SRC_EEPROM) {
-        const drv_status_t cst = app_calstore_save(s_cal);
-        res_str("calibration_rewritten", (cst == DRV_OK) ? "yes" : drv_status_name(cst));
+        /* written now, read back in the next pass (store_finish) */
+        const drv_status_t cst = app_calstore_save_start(s_cal);
+        if (cst == DRV_OK) {
+            s_job.storing = true;
+        } else {
+            res_str("calibration_rewritten", drv_status_name(cst));
+        }
     } else {
         res_str("calibration_rewritten", "no");
         if (st == DRV_OK) {
@@ -762,6 +810,7 @@ void app_cmd_start(char c)
     s_job.n = 0u;
     s_job.stop = false;
     s_job.failed = false;
+    s_job.storing = false;
     s_job.fail_part = "";
     s_job.fail_status = DRV_OK;
     (void)memset(&s_job.u, 0, sizeof s_job.u);
@@ -958,7 +1007,14 @@ static void do_finish(void)
     if (app_out_free() < APP_CMD_RESULT_ROOM) {
         return;
     }
-    finish_command(c);
+    if (s_job.storing) {
+        store_finish(); /* the pass after the write */
+    } else {
+        finish_command(c);
+        if (s_job.storing) {
+            return; /* END after the read-back */
+        }
+    }
     if (s_job.info->kind == K_STREAM) {
         res_u32("samples", s_job.n);
     }
