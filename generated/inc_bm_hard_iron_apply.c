@@ -13,57 +13,34 @@
 /* Model block `mag_hard_iron_apply` (1.12): magnetometer hard-iron offset correction cal = new - offset. */
 void inc_bm_hard_iron_apply_step(const inc_bm_hard_iron_apply_params_t *params, const inc_bm_hard_iron_apply_in_t *in, inc_bm_hard_iron_apply_out_t *out)
 {
-    /* mx_cnt */
     const int16_t t0 = in->mx_cnt;
-
-    /* mx_offset_cnt */
     const int16_t t1 = params->mx_offset_cnt;
 
     /* node 2: align binary point */
     const int32_t t2 = inc_lsl32((int32_t)t0, 2u);
-
-    /* - */
     const int32_t t3 = (int32_t)((int32_t)t2 - (int32_t)t1);
-
-    /* my_cnt */
     const int16_t t4 = in->my_cnt;
-
-    /* my_offset_cnt */
     const int16_t t5 = params->my_offset_cnt;
 
     /* node 5: align binary point */
     const int32_t t6 = inc_lsl32((int32_t)t4, 2u);
-
-    /* - */
     const int32_t t7 = (int32_t)((int32_t)t6 - (int32_t)t5);
-
-    /* mz_cnt */
     const int16_t t8 = in->mz_cnt;
-
-    /* mz_offset_cnt */
     const int16_t t9 = params->mz_offset_cnt;
 
     /* node 8: align binary point */
     const int32_t t10 = inc_lsl32((int32_t)t8, 2u);
-
-    /* - */
     const int32_t t11 = (int32_t)((int32_t)t10 - (int32_t)t9);
 
     /* output mx_cal_cnt to int16_t sQ14.1 */
     const int16_t t12 = (int16_t)(inc_shift_round32((int32_t)t3, 1));
-
-    /* mx_cal_cnt */
     out->mx_cal_cnt = t12;
 
     /* output my_cal_cnt to int16_t sQ14.1 */
     const int16_t t13 = (int16_t)(inc_shift_round32((int32_t)t7, 1));
-
-    /* my_cal_cnt */
     out->my_cal_cnt = t13;
 
     /* output mz_cal_cnt to int16_t sQ14.1 */
     const int16_t t14 = (int16_t)(inc_shift_round32((int32_t)t11, 1));
-
-    /* mz_cal_cnt */
     out->mz_cal_cnt = t14;
 }
