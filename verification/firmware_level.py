@@ -217,6 +217,7 @@ def load_manifest(gen_dir: Path) -> dict[str, Any]:
 MODE_CHAINS = {"compass": "compass", "gyro_azimuth": "gyro_azimuth", "tilt": "tilt_mode"}
 MODE_SECONDS = 4.0  # simulated seconds each mode runs
 REST_SAMPLES = 500  # the gyro offsets at rest before the first mode (app_measure.h)
+APP_LOG_EVERY = 10  # every 10th sample of a mode is logged (APP_LOG_DECIMATION)
 
 
 def _wait_sim(dev: VirtualDevice, t_ms: float) -> None:
@@ -241,43 +242,65 @@ def _mode_samples(records: list[dict[str, int | str]], mode: str) -> list[dict[s
     return [r for r in records if r["type"] == mode]
 
 
+@dataclass
+class BatteryReads:
+    """The scenario rows the device read on battery, sample by sample (from the host
+    HAL's read trace: each part's read names the row it got)."""
+
+    rest: list[int]  # IMU rows of the 500 samples at rest
+    compass: list[tuple[int, int]]  # (IMU row, MMC row) per compass sample
+    after: list[int]  # IMU rows of the gyro-azimuth samples, then the tilt samples
+
+
+def parse_trace(path: Path) -> BatteryReads:
+    tail = [(ln[0], int(ln[2:])) for ln in path.read_text().splitlines() if ln[1:2] == ","]
+    rest = [r for p, r in tail if p == "i"][:REST_SAMPLES]
+    k = 0
+    seen = 0
+    while k < len(tail) and seen < REST_SAMPLES:  # past the reads of the rest samples
+        seen += tail[k][0] == "i"
+        k += 1
+    compass: list[tuple[int, int]] = []
+    while k + 1 < len(tail) and tail[k][0] == "i" and tail[k + 1][0] == "m":
+        compass.append((tail[k][1], tail[k + 1][1]))
+        k += 2
+    after = [r for p, r in tail[k:] if p == "i"]
+    return BatteryReads(rest, compass, after)
+
+
+def _rows_of(rows: Mapping[str, NDArray], imu: list[int], mmc: list[int] | None
+             ) -> dict[str, NDArray]:
+    """The raw channels of the given rows: IMU channels from the IMU's rows, the
+    magnetometer's from its own (the same sample can straddle a row boundary)."""
+    out: dict[str, NDArray] = {}
+    for k, v in rows.items():
+        src = mmc if (k.startswith("mmc") and mmc is not None) else imu
+        out[k] = v[np.asarray(src, dtype=np.int64)]
+    return out
+
+
 def check_mode(
-    scenario: str, mode: str, records: list[dict[str, int | str]], rows: Mapping[str, NDArray],
+    scenario: str, mode: str, records: list[dict[str, int | str]], raw: Mapping[str, NDArray],
     design: Design, manifest: Mapping[str, Any], irs: Mapping[str, BlockIR],
     step_for: Callable[[BlockIR], StepFn], initial_for: Callable[[BlockIR], dict[str, int]],
-    params: Mapping[str, int], period_ms: float,
+    params: Mapping[str, int],
 ) -> CommandCheck:
-    """One battery mode's logged values against its chain at L2 on the scenario rows
-    the device read. The row of the mode's first sample follows from the logged
-    time of record 0 (the sample is read within that row's period or the one
-    before); the gyro offsets are the rest chain's on the 500 rows before the first
-    mode. Both candidates are tried; one must match every record bit for bit."""
+    """One battery mode's logged values against its chain at L2 on the raw counts
+    the device read in that mode."""
     chain = manifest_chain(manifest, MODE_CHAINS[mode])
     check = CommandCheck(scenario, f"battery {mode}", chain["name"], len(records))
     if not records or records[0]["index"] != 0:
         check.failures.append(f"{scenario}: battery mode {mode}: no record of sample 0 logged")
         return check
-    last = int(records[-1]["index"]) + 1
-    base = int(int(records[0]["time_ms"]) // period_ms)
-    tried = []
-    for r0 in (base, base - 1):
-        p = dict(params)
-        window = {k: v[r0: r0 + last] for k, v in rows.items()}
-        got = np.asarray([int(r["value_deg"]) for r in records], dtype=np.int64)
-        idx = np.asarray([int(r["index"]) for r in records], dtype=np.int64)
-        want = run_chain_on(design, chain, irs, step_for, initial_for, window, p)
-        w = want.outputs["value"][idx] if want.outputs["value"].size >= last else None
-        if w is not None and np.array_equal(got, w):
-            check.samples = int(idx.size)
-            return check
-        tried.append((r0, w))
-    r0, w = tried[0]
+    want = run_chain_on(design, chain, irs, step_for, initial_for, raw, params)
+    idx = np.asarray([int(r["index"]) for r in records], dtype=np.int64)
     got = np.asarray([int(r["value_deg"]) for r in records], dtype=np.int64)
-    k = int(np.flatnonzero(got != w)[0]) if w is not None else 0
-    check.failures.append(
-        f"{scenario}: battery mode {mode} (chain {chain['name']}): logged value of sample "
-        f"{records[k]['index']} is {int(got[k])}, L2 {int(w[k]) if w is not None else '-'} "
-        f"(first of the records that differ; rows {base - 1} and {base} tried as its start)")
+    if idx[-1] >= want.outputs["value"].size:
+        check.failures.append(f"{scenario}: battery mode {mode}: record of sample {idx[-1]} "
+                              f"but {want.outputs['value'].size} samples read")
+        return check
+    compare(check, f"logged value (sample {idx[0]}.. every {APP_LOG_EVERY})", got,
+            want.outputs["value"][idx])
     return check
 
 
@@ -299,16 +322,16 @@ def run_battery_level(
         csv_path = write_raw_csv(plant, root / f"{scenario}.csv", period_ms / 1000.0)
         eeprom = root / "e.bin"
         with VirtualDevice(csv_path, eeprom, root / "a.pty", "--speed", SPEED, exe=exe,
-                           paused=True) as dev:  # the calibration, stored over USB
-            with open_port(dev.port, timeout=30.0) as client:
-                dev.control("start")
-                client.drain(quiet_s=0.3, limit_s=3.0)
-                client.set_exact(True)
-                write_params(client, calibration)
-                stored = read_params(client, keys)
+                           paused=True) as dev, open_port(dev.port, timeout=30.0) as client:
+            dev.control("start")  # the calibration, stored over USB
+            client.drain(quiet_s=0.3, limit_s=3.0)
+            client.set_exact(True)
+            write_params(client, calibration)
+            stored = read_params(client, keys)
         say(f"{scenario}: L5 battery modes")
+        trace = root / "reads.txt"
         with VirtualDevice(csv_path, eeprom, root / "b.pty", "--speed", SPEED, "--usb", "0",
-                           "--scenario-end", "hold", exe=exe, paused=True) as dev:
+                           "--trace-reads", str(trace), exe=exe, paused=True) as dev:
             dev.control("start")
             t = REST_SAMPLES * period_ms + 500.0
             for _ in range(2):
@@ -321,24 +344,32 @@ def run_battery_level(
                 client.drain(quiet_s=0.5, limit_s=3.0)
                 client.set_exact(True)
                 records = _log_records(client)
-    first = min((int(r["time_ms"]) for r in records), default=0)
-    rest0 = int(first // period_ms) - REST_SAMPLES
-    gyro = manifest_chain(manifest, "gyro_offsets")
-    checks = []
-    for mode in MODE_CHAINS:
-        params = dict(stored)
-        for r0 in (rest0, rest0 - 1):  # the rest calibration's rows end where the mode starts
-            if r0 < 0:
-                continue
-            rest = run_chain_on(design, gyro, by, step_for, initial_for,
-                                {k: v[r0: r0 + REST_SAMPLES] for k, v in rows.items()}, params)
-            p = params | {f"gyro_offset_apply.g{a}_offset_cnt": rest.results[f"gyro_offset_{a}"]
-                          for a in "xyz"}
-            c = check_mode(scenario, mode, _mode_samples(records, mode), rows, design, manifest,
-                           by, step_for, initial_for, p, period_ms)
-            if c.ok or r0 == rest0 - 1:
-                checks.append(c)
-                break
+        reads = parse_trace(trace)
+    gyro_chain = manifest_chain(manifest, "gyro_offsets")
+    rest = run_chain_on(design, gyro_chain, by, step_for, initial_for,
+                        _rows_of(rows, reads.rest, None), stored)
+    params = dict(stored) | {f"gyro_offset_apply.g{a}_offset_cnt": rest.results[f"gyro_offset_{a}"]
+                             for a in "xyz"}
+    imu, mmc = [r[0] for r in reads.compass], [r[1] for r in reads.compass]
+    args = (design, manifest, by, step_for, initial_for, params)
+    checks = [check_mode(scenario, "compass", _mode_samples(records, "compass"),
+                         _rows_of(rows, imu, mmc), *args)]
+    gyro_rec = _mode_samples(records, "gyro_azimuth")
+    n_gyro_min = int(gyro_rec[-1]["index"]) + 1 if gyro_rec else 0
+    checks.append(check_mode(scenario, "gyro_azimuth", gyro_rec,
+                             _rows_of(rows, reads.after, None), *args))
+    # the tilt mode starts where the gyro-azimuth run ended: within the 10 samples
+    # after its last logged one (the tilt chain has no state: each candidate start is
+    # checked on every tilt record, exactly one must hold)
+    tilt_rec = _mode_samples(records, "tilt")
+    found = None
+    for start in range(n_gyro_min, n_gyro_min + APP_LOG_EVERY):
+        c = check_mode(scenario, "tilt", tilt_rec, _rows_of(rows, reads.after[start:], None),
+                       *args)
+        if c.ok:
+            found = c
+            break
+    checks.append(found or c)
     return checks
 
 

@@ -18,6 +18,7 @@
 #include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <stdio.h>
 
 #include "hal.h"
 
@@ -97,6 +98,9 @@ void hal_host_scenario_loop(bool loop);
 /* The row fed at simulated time t_ns, and its index. Without a scenario, the
  * constant sample set by hal_host_set_raw(). */
 size_t hal_host_scenario_row_at(uint64_t t_ns, hal_host_raw_t *out);
+/* Write every scenario row a simulated part delivers to f ("i|m|b,row" lines), or
+ * stop (NULL): the firmware-level test (L5) learns which row each read got. */
+void hal_host_trace_reads(FILE *f);
 /* Constant input (used when no scenario is loaded). */
 void hal_host_set_raw(const hal_host_raw_t *raw);
 

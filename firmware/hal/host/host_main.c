@@ -86,6 +86,7 @@ static void usage(FILE *f)
             "                        FAULT nack|wrong_id|stuck|saturated|no_data|power_loss (N bytes)\n"
             "  --link PATH           also make PATH a symlink to the terminal\n"
             "  --max-sim-s S         exit after S simulated seconds\n"
+            "  --trace-reads FILE    write the scenario row each part's read got (\"i|m|b,row\")\n"
             "  --start-paused        power the board on only at the control command `start`\n"
             "                        (a client can open the terminal first and see the banner)\n"
             "  --verbose             print the set-up on stderr\n"
@@ -525,6 +526,14 @@ int main(int argc, char **argv)
             }
         } else if (strcmp(a, "--link") == 0) {
             link_path = need_arg(argc, argv, &i);
+        } else if (strcmp(a, "--trace-reads") == 0) {
+            const char *path = need_arg(argc, argv, &i);
+            FILE *f = fopen(path, "w");
+            if (f == NULL) {
+                fprintf(stderr, "inclino-device: --trace-reads %s: cannot write it\n", path);
+                return 2;
+            }
+            hal_host_trace_reads(f);
         } else if (strcmp(a, "--max-sim-s") == 0) {
             s_max_sim_s = strtod(need_arg(argc, argv, &i), NULL);
         } else if (strcmp(a, "--start-paused") == 0) {

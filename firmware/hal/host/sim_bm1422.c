@@ -70,7 +70,7 @@ static void finish(uint64_t now)
         return;
     }
     s_meas_pending = false;
-    sim_raw_at(s_meas_start, &raw);
+    sim_raw_at('b', s_meas_start, &raw);
     for (i = 0U; i < 3U; i++) {
         int32_t x = raw.bm[i];
         if (f == HAL_HOST_FAULT_SATURATED) {

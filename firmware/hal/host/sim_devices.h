@@ -20,7 +20,9 @@
 hal_host_fault_t sim_fault(hal_host_device_t dev);
 void sim_violation(hal_host_device_t dev);
 /* The scenario's raw counts at simulated time t_ns. */
-void sim_raw_at(uint64_t t_ns, hal_host_raw_t *raw);
+/* The scenario row at t_ns for the part `part` ('i' IMU, 'm' MMC, 'b' BM); with a
+ * read trace open (hal_host_trace_reads) each call is written to it as "part,row". */
+void sim_raw_at(char part, uint64_t t_ns, hal_host_raw_t *raw);
 /* int32 -> int16 with saturation. */
 int16_t sim_sat16(int32_t v);
 /* The STUCK fault for a part that measures on request: while fault is

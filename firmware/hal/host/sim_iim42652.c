@@ -146,7 +146,7 @@ static void data_now(uint64_t now, int16_t out[7])
         memcpy(out, s_frozen, sizeof s_frozen);
         return;
     }
-    sim_raw_at(tick * odr_period_ns(), &raw);
+    sim_raw_at('i', tick * odr_period_ns(), &raw);
     for (i = 0U; i < 3U; i++) {
         out[i] = (s_bank0[R_PWR_MGMT0] & PWR_ACCEL_MASK) != 0U
                      ? scale(raw.accel[i], accel_lsb[afs], accel_lsb[HAL_HOST_SCENARIO_ACCEL_FS_SEL])

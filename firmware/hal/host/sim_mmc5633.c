@@ -90,7 +90,7 @@ static void finish_measurement(uint64_t now)
         return;
     }
     s_meas_pending = false;
-    sim_raw_at(s_meas_start, &raw);
+    sim_raw_at('m', s_meas_start, &raw);
     for (i = 0U; i < 3U; i++) {
         int32_t x = (int32_t)raw.mmc[i] + (s_clean ? 0 : SIM_MMC_RESIDUAL_COUNTS);
         v[i] = sat_u16(x);

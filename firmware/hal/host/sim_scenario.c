@@ -85,9 +85,20 @@ size_t hal_host_scenario_row_at(uint64_t t_ns, hal_host_raw_t *out)
     return (size_t)idx;
 }
 
-void sim_raw_at(uint64_t t_ns, hal_host_raw_t *raw)
+static FILE *s_trace;
+
+void hal_host_trace_reads(FILE *f)
 {
-    (void)hal_host_scenario_row_at(t_ns, raw);
+    s_trace = f;
+}
+
+void sim_raw_at(char part, uint64_t t_ns, hal_host_raw_t *raw)
+{
+    const size_t row = hal_host_scenario_row_at(t_ns, raw);
+    if (s_trace != NULL && s_n > 0U) {
+        (void)fprintf(s_trace, "%c,%lu\n", part, (unsigned long)row);
+        (void)fflush(s_trace);
+    }
 }
 
 /* Split line in place at commas; returns the field count (at most max). */
