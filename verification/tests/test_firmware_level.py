@@ -23,6 +23,7 @@ from inclino.models.system_run import raw_signals
 from inclino.verification import cosim
 from inclino.verification.firmware_level import (
     CHAIN_COMMANDS,
+    build_device,
     load_manifest,
     run_firmware_level,
     write_raw_csv,
@@ -45,15 +46,15 @@ def l2(tmp_path_factory: pytest.TempPathFactory):
     return exp, blocks
 
 
-def _steps(blocks, corrupt: str | None = None):
+def _steps(blocks, corrupt: str | None = None, delta: int = 1):
     def step_for(ir):
         step = blocks[ir.instance].step
         if ir.instance != corrupt:
             return step
 
-        def wrong(inputs, params, state):  # one LSB off on every output
+        def wrong(inputs, params, state):  # `delta` LSBs off on every output
             outs, st = step(inputs, params, state)
-            return {k: v + 1 for k, v in outs.items()}, st
+            return {k: v + delta for k, v in outs.items()}, st
         return wrong
 
     return step_for, (lambda ir: blocks[ir.instance].initial_state())
@@ -152,3 +153,61 @@ def test_inclino_pil_on_the_virtual_device(device, capsys):
     out = capsys.readouterr().out
     assert code == 0, out
     assert "2 scenarios, 0 failing" in out
+
+
+def test_switching_the_calibration_path_changes_what_the_device_runs(tmp_path: Path):
+    """design.toml [calibration] per_axis / one_position, regenerated into a folder of
+    its own and the unchanged firmware/app built against it: the device's compass
+    and tilt now run the device's own calibration (mag_calibrate_apply (1.22),
+    accel_offset_apply (1.5)), and L5 finds its printed values equal to that
+    design's chain at L2."""
+    from inclino.models.design import load_design as load
+
+    text = (inclino.REPO_ROOT / "models" / "design.toml").read_text()
+    text = text.replace('magnetometer = "ellipse"', 'magnetometer = "per_axis"')
+    text = text.replace('accelerometer = "six_position"', 'accelerometer = "one_position"')
+    toml = tmp_path / "design.toml"
+    toml.write_text(text)
+    d = load(toml)
+    gen = tmp_path / "generated"
+    from inclino.codegen.generate import write
+
+    exp = export(d)
+    write(exp, gen)
+    man = load_manifest(gen)
+    chains = {c["name"]: c for c in man["chains"]["chains"]}
+    assert "mmc_calibrate" in chains["mmc_compass"]["instances"]
+    assert "mmc_calibrate_matrix" not in chains["mmc_compass"]["instances"]
+    assert "accel_offset_apply" in chains["tilt"]["instances"]
+    # the firmware, unchanged, against this generated folder
+    exe = build_device(gen, tmp_path / "fw")
+    lib = build_library(gen, tmp_path / "l2")
+    blocks = {ir.instance: CBlock(lib, ir) for ir in exp.irs}
+    step_for, initial_for = _steps(blocks)
+    plant = run_plant(load_scenario("smoke"), d)
+    cal = cosim.calibration(d, exp.irs, plant, step_for)
+    flat = {f"{i}.{p}": v for i, ps in cal.items() for p, v in ps.items()}
+    checks = run_firmware_level(d, "smoke", plant, man, exp.irs, step_for, initial_for, flat,
+                                exe=exe, commands="kabemd")
+    for c in checks:
+        assert c.ok, c.failures
+    assert {c.command: c.chain for c in checks}["e"] == "mmc_compass"
+
+
+def test_the_battery_modes_log_their_chain_at_l2(l2):
+    from inclino.verification.firmware_level import run_battery_level
+
+    exp, blocks = l2
+    plant = run_plant(load_scenario("slow_two_turns"), DESIGN)
+    cal = cosim.calibration(DESIGN, exp.irs, plant, _steps(blocks)[0])
+    flat = {f"{i}.{p}": v for i, ps in cal.items() for p, v in ps.items()}
+    checks = run_battery_level(DESIGN, "slow_two_turns", plant, load_manifest(GEN), exp.irs,
+                               *_steps(blocks), flat)
+    assert [c.chain for c in checks] == ["compass", "gyro_azimuth", "tilt_mode"]
+    for c in checks:
+        assert c.ok and c.samples >= 30, (c.samples, c.failures)
+    # the same log against a wrong filter: the compass fails by name
+    bad = run_battery_level(DESIGN, "slow_two_turns", plant, load_manifest(GEN), exp.irs,
+                            *_steps(blocks, corrupt="comp_filter", delta=1 << 16), flat)
+    assert not bad[0].ok and "battery mode compass" in bad[0].failures[0]
+    assert bad[2].ok  # the tilt has no filter
