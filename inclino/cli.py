@@ -430,6 +430,11 @@ def build_parser() -> argparse.ArgumentParser:
                     help="write the HTML only (no Chromium: no PDF, check or screenshot)")
     sp.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     # --- end design report ---
+    # --- the host tool of a board (issue 12): inclino/device_cli.py ---
+    from .device_cli import add_commands as add_device_commands
+
+    add_device_commands(add)
+    # --- end host tool ---
     return p
 
 
