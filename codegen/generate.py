@@ -23,7 +23,7 @@ from inclino.models.system_run import run_system
 
 import inclino
 
-from . import kernels
+from . import checks, kernels
 from .emit import block_data, defaults_data, environment
 from .formats import lower_instance, signals_of, source_signal
 from .ir import BlockIR, Signal
@@ -218,6 +218,7 @@ def export(design: Design, progress: Callable[[str], None] | None = None) -> Exp
     files["inc_defaults.c"] = env.get_template("c/inc_defaults.c.j2").render(
         defaults=defaults, **common
     )
+    files.update(checks.render(design, env, common))  # calibration checks (codegen/checks.py)
     files["manifest.json"] = (
         json.dumps(manifest(design, irs, insts), indent=2, sort_keys=False) + "\n"
     )

@@ -44,7 +44,7 @@ static void banner(void)
 {
     const app_sensor_status_t *st = app_sensors_status();
     app_line_t l;
-    (void)app_out_str("INFO inclino ready: commands a..p, s (print calibration), r (reset calibration)");
+    (void)app_out_str("INFO inclino ready: commands a..p, s (print calibration), r (reset calibration), ? (help)");
     banner_part("iim42652", st->imu);
     banner_part("mmc5633", st->mmc);
     banner_part("bm1422", st->bm);

@@ -3,7 +3,9 @@
 
 #include <stddef.h>
 
+#include "app_calcheck.h"
 #include "app_fmt.h"
+#include "app_help.h"
 #include "app_imu.h"
 #include "app_log.h"
 #include "app_out.h"
@@ -34,7 +36,8 @@ typedef enum {
     K_STREAM, /* until stopped */
     K_DUMP, /* o */
     K_ERASE, /* p: one erase step per pass, red LED */
-    K_INSTANT /* s, r: results only */
+    K_INSTANT, /* s, r: results only */
+    K_HELP /* ?: one line per command, as the ring has room */
 } kind_t;
 
 /* what a magnetometer command does (a..e, f..j in the same order) */
@@ -118,6 +121,7 @@ static const cmd_info_t k_cmds[] = {
     {'p', K_ERASE, "eeprom_erase", NULL, NULL, MAG_HARD},
     {'s', K_INSTANT, "calibration_print", NULL, NULL, MAG_HARD},
     {'r', K_INSTANT, "calibration_reset", NULL, NULL, MAG_HARD},
+    {'?', K_HELP, "help", NULL, NULL, MAG_HARD},
 };
 
 static app_cal_t *s_cal;
@@ -140,10 +144,13 @@ static struct {
             } mm;
             int16_t hi_min[3]; /* hard-iron corrected extremes (b, g) */
             int16_t hi_max[3];
+            app_turn_t turn; /* coverage of a, b, f, g (app_calcheck.h) */
         } mag;
         struct {
             inc_accel_offset_accumulate_state_t acc;
             inc_gyro_offset_accumulate_state_t gyr;
+            app_spread3_t acc_spread; /* stillness of k (app_calcheck.h) */
+            app_spread3_t gyr_spread;
         } imu;
         struct {
             inc_comp_filter_state_t cf;
@@ -157,6 +164,7 @@ static struct {
             uint16_t torn;
             uint16_t read_errors;
         } dump;
+        uint8_t help; /* ?: next k_cmds row */
         struct {
             uint16_t step; /* steps done (app_log_erase_step) */
             drv_status_t status;
@@ -546,6 +554,7 @@ static void mag_sample(const mag_desc_t *d, mag_op_t op)
     d->load(&p);
     if (op == MAG_HARD || op == MAG_SOFT) {
         d->minmax(raw); /* (1.11) (1.19) */
+        app_turn_add(&s_job.u.mag.turn, raw[0], raw[1]);
     }
     if (op == MAG_HARD || op == MAG_CHECK) {
         for (i = 0u; i < 3u; i++) {
@@ -574,6 +583,20 @@ static void mag_sample(const mag_desc_t *d, mag_op_t op)
     (void)app_out_line(&l);
 }
 
+/* One full turn of the horizontal field about the batch's centre (1.11)?
+ * Else the refusal line (app_calcheck.h); nothing is stored. */
+static bool mag_covered(const mag_desc_t *d)
+{
+    app_calcheck_t r = app_calcheck_turn(&s_job.u.mag.turn, d->extreme(0u, true) + d->extreme(0u, false),
+                                         d->extreme(1u, true) + d->extreme(1u, false));
+    if (!r.ok) {
+        app_line_t l;
+        app_calcheck_line(&l, s_job.info->letter, &r);
+        (void)app_out_line(&l);
+    }
+    return r.ok;
+}
+
 static void mag_finish(const mag_desc_t *d, mag_op_t op)
 {
     mag_params_t p;
@@ -587,8 +610,10 @@ static void mag_finish(const mag_desc_t *d, mag_op_t op)
             mag_res("min", i, d->extreme(i, false), 0u);
         }
         mag_print_offsets(d, NULL, &p);
-        d->save(&p);
-        store_result(d->flag_hard);
+        if (mag_covered(d)) {
+            d->save(&p);
+            store_result(d->flag_hard);
+        }
     } else if (op == MAG_SOFT) {
         d->soft_iron(&p); /* (1.19) (1.20) (1.21): scale_x, scale_y; z kept */
         for (i = 0u; i < 3u; i++) {
@@ -601,8 +626,10 @@ static void mag_finish(const mag_desc_t *d, mag_op_t op)
             mag_res("delta", i, d->extreme(i, true) - d->extreme(i, false), 1u);
         }
         mag_print_scales(NULL, &p);
-        d->save(&p);
-        store_result(d->flag_soft);
+        if (mag_covered(d)) {
+            d->save(&p);
+            store_result(d->flag_soft);
+        }
     } else {
         mag_print_offsets(d, NULL, &p);
         if (op != MAG_CHECK) {
@@ -651,6 +678,8 @@ static void imu_sample(char c)
         ain.z_cnt = s.accel_raw[2];
         inc_accel_offset_accumulate_step(&s_job.u.imu.acc, &ain, &aout); /* (1.4) */
         app_imu_gyro_accumulate(&s_job.u.imu.gyr, &s); /* (1.8) */
+        app_spread3_add(&s_job.u.imu.acc_spread, s.accel_raw);
+        app_spread3_add(&s_job.u.imu.gyr_spread, s.gyro_raw);
         for (i = 0u; i < 3u; i++) {
             csv_i(&l, s.accel_raw[i]);
         }
@@ -690,6 +719,13 @@ static void imu_finish(char c)
     if (c == 'k') {
         inc_accel_offset_finalize_in_t ain;
         inc_accel_offset_finalize_out_t aout;
+        const app_calcheck_t still = app_calcheck_still(&s_job.u.imu.acc_spread, &s_job.u.imu.gyr_spread);
+        if (!still.ok) { /* the board moved: the calibration in use stays */
+            app_line_t l;
+            app_calcheck_line(&l, c, &still);
+            (void)app_out_line(&l);
+            return;
+        }
         ain.sum_x_cnt = s_job.u.imu.acc.sum_x_cnt;
         ain.sum_y_cnt = s_job.u.imu.acc.sum_y_cnt;
         ain.sum_z_cnt = s_job.u.imu.acc.sum_z_cnt;
@@ -865,6 +901,27 @@ static void erase_finish(void)
     }
 }
 
+/* ?: "<letter>=<name>: <purpose>" for the next command while the ring has room */
+static void help_step(void)
+{
+    while (s_job.u.help < sizeof k_cmds / sizeof k_cmds[0]) {
+        const cmd_info_t *info = &k_cmds[s_job.u.help];
+        app_line_t l;
+        if (app_out_free() < (uint16_t)(APP_LINE_MAX + 2u)) {
+            return;
+        }
+        app_line_begin(&l);
+        app_line_char(&l, info->letter);
+        app_line_char(&l, '=');
+        app_line_str(&l, info->name);
+        app_line_str(&l, ": ");
+        app_line_str(&l, app_help_purpose(info->letter));
+        (void)app_out_line(&l);
+        s_job.u.help++;
+    }
+    s_job.phase = PH_FINISH;
+}
+
 /* --- the job machine ------------------------------------------------------- */
 
 void app_cmd_start(char c)
@@ -882,11 +939,14 @@ void app_cmd_start(char c)
     s_job.fail_status = DRV_OK;
     if (info->mag != NULL && (info->mag_op == MAG_HARD || info->mag_op == MAG_SOFT)) {
         info->mag->minmax_init();
+        app_turn_init(&s_job.u.mag.turn);
     }
     switch (c) {
     case 'k':
         inc_accel_offset_accumulate_init(&s_job.u.imu.acc);
         inc_gyro_offset_accumulate_init(&s_job.u.imu.gyr);
+        app_spread3_init(&s_job.u.imu.acc_spread);
+        app_spread3_init(&s_job.u.imu.gyr_spread);
         break;
     case 'n':
         inc_comp_filter_init(&s_job.u.az.cf);
@@ -899,6 +959,9 @@ void app_cmd_start(char c)
         s_job.u.dump.valid = 0u;
         s_job.u.dump.torn = 0u;
         s_job.u.dump.read_errors = 0u;
+        break;
+    case '?':
+        s_job.u.help = 0u;
         break;
     case 'p':
         s_job.u.erase.step = 0u;
@@ -999,6 +1062,9 @@ static void do_run(bool sample_due)
             hal_led_set(HAL_LED_RED, false); /* after the last step */
             s_job.phase = PH_FINISH;
         }
+        break;
+    case K_HELP:
+        help_step();
         break;
     case K_INSTANT:
     default:

@@ -25,7 +25,7 @@ bool app_term_parser_at_line_start(const app_term_parser_t *p)
 
 bool app_term_is_command(char c)
 {
-    return (c >= 'a' && c <= 'p') || c == 's' || c == 'r';
+    return (c >= 'a' && c <= 'p') || c == 's' || c == 'r' || c == '?';
 }
 
 static bool is_space(uint8_t b)

@@ -9,6 +9,7 @@
  *       s  print the stored calibration (and where the values in use come from)
  *       r  reset the stored calibration (both EEPROM slots invalidated) and use
  *          the generated defaults
+ *       ?  list every command and its purpose
  *   - Character input: a single command letter with nothing after it for
  *     APP_TERM_CHAR_IDLE_MS runs as if its line had ended (a terminal
  *     program sends each key press at once); the CR/LF that may follow
@@ -60,7 +61,7 @@ app_term_event_t app_term_parser_feed(app_term_parser_t *p, uint8_t byte, char *
 /* A single pending command letter counts as a complete line: returns
  * APP_TERM_COMMAND (and *letter) or APP_TERM_NONE. */
 app_term_event_t app_term_parser_flush_single(app_term_parser_t *p, char *letter);
-/* A command letter of this firmware (a..p, s, r)? */
+/* A command letter of this firmware (a..p, s, r, ? help)? */
 bool app_term_is_command(char c);
 
 /* The terminal itself: parser + dispatch to app_cmd + error lines. */

@@ -63,7 +63,7 @@ static void test_parser_blanks_around_a_letter_are_ignored(void)
 
 static void test_parser_unknown_letters_and_symbols(void)
 {
-    const char *unknown = "qtuvwxyzA?0#";
+    const char *unknown = "qtuvwxyzA!0#";
     app_term_parser_t p;
     app_term_parser_init(&p);
     while (*unknown != '\0') {
@@ -73,6 +73,15 @@ static void test_parser_unknown_letters_and_symbols(void)
         TEST_ASSERT_EQUAL_CHAR(*unknown, got);
         unknown++;
     }
+}
+
+static void test_parser_question_mark_is_the_help_command(void)
+{
+    app_term_parser_t p;
+    char got = '\0';
+    app_term_parser_init(&p);
+    TEST_ASSERT_EQUAL(APP_TERM_COMMAND, feed_all(&p, "?\n", &got));
+    TEST_ASSERT_EQUAL_CHAR('?', got);
 }
 
 static void test_parser_two_letters_are_malformed(void)
@@ -381,6 +390,7 @@ int main(void)
     RUN_TEST(test_parser_every_command_letter_on_its_own_line);
     RUN_TEST(test_parser_blanks_around_a_letter_are_ignored);
     RUN_TEST(test_parser_unknown_letters_and_symbols);
+    RUN_TEST(test_parser_question_mark_is_the_help_command);
     RUN_TEST(test_parser_two_letters_are_malformed);
     RUN_TEST(test_parser_nonprintable_bytes_are_reported);
     RUN_TEST(test_parser_an_overlong_line_is_cut_and_the_next_line_works);
