@@ -367,6 +367,8 @@ def add_commands(add: Add) -> None:
     p = sp("reset-calibration", cmd_reset_calibration,
            "reset the stored calibration to the generated defaults (r); asks unless --yes")
     p.add_argument("--yes", action="store_true", help="do not ask")
+    from . import calibrate_cli, replay_cli  # noqa: F401  (they register in _EXTRA)
+
     for extra in _EXTRA:
         extra(sp, add)
 

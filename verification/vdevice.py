@@ -73,3 +73,61 @@ class VirtualDevice:
 
     def __exit__(self, *exc: object) -> None:
         self.kill()
+
+
+#: sensor errors of the calibration tests: strong hard iron, soft iron that
+#: couples x and y (which the per-axis method (1.19)..(1.22) cannot represent),
+#: a misaligned accelerometer with scale errors and offsets
+STRONG_ERRORS = """
+[sensors.imu]
+accel_bias_g = [0.020, -0.015, 0.030]
+accel_scale_error = [0.020, -0.015, 0.010]
+accel_misalignment = [[1.0, 0.010, -0.008], [-0.010, 1.0, 0.006], [0.008, -0.006, 1.0]]
+gyro_bias_dps = [0.35, -0.42, 0.18]
+accel_bias_rw_g_rts = 0.0
+gyro_bias_rw_dps_rts = 0.0
+[sensors.mmc]
+hard_iron_g = [0.150, -0.200, 0.080]
+soft_iron = [[1.10, 0.08, 0.0], [0.08, 0.90, 0.0], [0.0, 0.0, 1.0]]
+[sensors.bm]
+hard_iron_ut = [15.0, -10.0, 8.0]
+soft_iron = [[1.08, -0.06, 0.0], [-0.06, 0.93, 0.0], [0.0, 0.0, 1.0]]
+"""
+
+#: one segment per step of a calibration: the turn loops seamlessly (one turn in
+#: 4 s, 1.25 turns per 500-sample batch); the poses keep only the rows at rest
+#: at their final attitude, so any 500 rows of them serve
+SEGMENTS = {
+    "turn": 'kind = "turn_z"\nturns = 1\nramp_s = 0.5\nduration_s = 4\nlabel = "cal_turn"',
+    "flat": 'kind = "still"\nduration_s = 12\nlabel = "still"',
+    "face_z+": 'kind = "pose"\ntip_a_deg = 0\ntip_b_deg = 0\ndwell_s = 12\nlabel = "face"',
+    "face_z-": 'kind = "pose"\ntip_a_deg = 180\ntip_b_deg = 0\ndwell_s = 12\nlabel = "face"',
+    "face_y+": 'kind = "pose"\ntip_a_deg = 90\ntip_b_deg = 0\ndwell_s = 12\nlabel = "face"',
+    "face_y-": 'kind = "pose"\ntip_a_deg = -90\ntip_b_deg = 0\ndwell_s = 12\nlabel = "face"',
+    "face_x+": 'kind = "pose"\ntip_a_deg = 0\ntip_b_deg = -90\ndwell_s = 12\nlabel = "face"',
+    "face_x-": 'kind = "pose"\ntip_a_deg = 0\ntip_b_deg = 90\ndwell_s = 12\nlabel = "face"',
+}
+
+
+def scenario_csv(out_dir: Path, name: str, segment: str, sensors: str = STRONG_ERRORS,
+                 seed: int = 11) -> Path:
+    """Simulate one segment (inclino simulate's code) into out_dir/name.csv; a pose
+    keeps only its rows at rest at the final attitude."""
+    from inclino.models.design import load_design
+    from inclino.models.simulate import simulate, write_csv
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    safe = name.replace("+", "p").replace("-", "m")
+    toml = out_dir / f"{safe}.toml"
+    toml.write_text(f'name = "vd_{safe}"\ndescription = "host tool test"\nseed = {seed}\n'
+                    f"[[segment]]\n{segment}\n{sensors}")
+    csv = write_csv(simulate(toml, load_design()), out_dir / f"{safe}.csv")
+    if 'kind = "pose"' in segment:
+        lines = csv.read_text().splitlines()
+        head = lines[0].split(",")
+        cols = [head.index(c) for c in head if c.startswith("truth_")]
+        last = lines[-1].split(",")
+        keep = [ln for ln in lines[1:]
+                if all(abs(float(ln.split(",")[i]) - float(last[i])) < 1e-9 for i in cols)]
+        csv.write_text("\n".join([lines[0], *keep]) + "\n")
+    return csv

@@ -1,0 +1,155 @@
+"""Replay a recording of ``inclino device record`` through the model (``inclino replay``).
+
+A recording holds the rows a terminal stream printed (firmware/app/README.md) and
+the calibration in use (``s``). The stream's block inputs are printed exactly in
+their Q format (e, j: the calibrated x, y; m: the calibrated accelerometer counts),
+so the recording's own columns feed the block that made the stream's angle:
+
+    e  mmc_azimuth (2.12) on mx_cal, my_cal  -> azimuth_deg
+    j  bm_azimuth  (2.12) on mx_cal, my_cal  -> azimuth_deg
+    m  attitude    (2.7)  on ax_cal..az_cal  -> tilt_deg
+
+L1 (the Python twin of the generated C, codegen/twin.py) gives the binary angle,
+printed as the firmware prints it (app_fmt.c, centidegrees rounded half up): it
+must equal the device's column character for character, i.e. bit for bit at the
+printed resolution. L0 (the CasADi float model) gives the real angle; its
+difference from the device stays inside the manifest's bound plus the printing's
+half centidegree.
+
+``n`` prints only outputs (no inputs of its chain): it cannot be replayed, and
+the replay says so.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from inclino.codegen.twin import Twin
+from inclino.models.angles import wrap180
+from inclino.models.design import Design
+from inclino.models.evaluate import evaluate_block
+from inclino.models.system import system
+from numpy.typing import NDArray
+
+#: mode -> (instance, {block input: recording column}, block output, recording column)
+REPLAYS: dict[str, tuple[str, dict[str, str], str, str]] = {
+    "e": ("mmc_azimuth", {"mx_cnt": "mx_cal", "my_cnt": "my_cal"}, "azimuth_deg", "azimuth_deg"),
+    "j": ("bm_azimuth", {"mx_cnt": "mx_cal", "my_cnt": "my_cal"}, "azimuth_deg", "azimuth_deg"),
+    "m": ("attitude", {"ax_cnt": "ax_cal", "ay_cnt": "ay_cal", "az_cnt": "az_cal"}, "tilt_deg",
+          "tilt_deg"),
+}
+
+
+class ReplayError(ValueError):
+    pass
+
+
+def bam16_text(bam: int) -> str:
+    """A 16-bit binary angle in degrees as firmware/app/app_fmt.c prints it."""
+    cdeg = (bam * 36000 + 32768) >> 16
+    if cdeg >= 36000:
+        cdeg -= 36000
+    return f"{cdeg // 100}.{cdeg % 100:02d}"
+
+
+def _bam16_deg(value_deg: float) -> float:
+    return value_deg
+
+
+@dataclass
+class Replay:
+    mode: str
+    instance: str
+    output: str
+    n: int
+    device: NDArray[np.float64]  # deg, as printed
+    l1: NDArray[np.float64]  # deg, the twin's binary angle
+    l0: NDArray[np.float64]  # deg, the float model
+    l1_text_equal: int  # rows where L1 printed == the device's column
+    first_difference: int | None  # row index
+    l0_max_diff_deg: float
+    bound_deg: float  # manifest bound + printing
+
+    @property
+    def bit_exact(self) -> bool:
+        return self.l1_text_equal == self.n
+
+
+def replay(design: Design, meta: dict[str, str], header: list[str],
+           rows: list[list[str]]) -> Replay:
+    from inclino.codegen.generate import lower_system
+
+    mode = meta.get("mode", "")
+    if mode not in REPLAYS:
+        raise ReplayError(
+            f"recording of mode {mode!r}: only e, j and m print the inputs of their block "
+            f"(n prints outputs only, so its chain cannot be fed from the recording)")
+    inst_name, inputs, out_name, col = REPLAYS[mode]
+    missing = [c for c in [*inputs.values(), col] if c not in header]
+    if missing:
+        raise ReplayError(f"recording of {mode!r} lacks the column(s) {missing} (header {header})")
+    if not rows:
+        raise ReplayError("the recording has no rows")
+    ir = next(i for i in lower_system(design) if i.instance == inst_name)
+    sig = {s.name: s for s in (*ir.inputs, *ir.outputs)}
+    raw_in: dict[str, list[int]] = {}
+    real_in: dict[str, NDArray[np.float64]] = {}
+    for name, c in inputs.items():
+        j = header.index(c)
+        scale = sig[name].fmt.scale
+        vals = []
+        for k, r in enumerate(rows):
+            x = float(r[j]) / scale
+            if abs(x - round(x)) > 1e-6:
+                raise ReplayError(f"row {k + 1}, column {c}: {r[j]} is not a multiple of "
+                                  f"{scale:g} ({sig[name].fmt.text})")
+            vals.append(round(x))
+        raw_in[name] = vals
+        real_in[name] = np.array(vals, dtype=float) * scale
+    outs = Twin(ir).run(raw_in)
+    o = sig[out_name]
+    l1_raw = outs[out_name]
+    jcol = header.index(col)
+    device_text = [r[jcol] for r in rows]
+    l1_text = [bam16_text(int(v)) for v in l1_raw]
+    equal = sum(a == b for a, b in zip(l1_text, device_text, strict=True))
+    first = next((k for k, (a, b) in enumerate(zip(l1_text, device_text, strict=True))
+                  if a != b), None)
+    blk = next(i for i in system(design) if i.name == inst_name).block
+    l0 = evaluate_block(blk, real_in)[out_name]
+    dev = np.array([float(t) for t in device_text])
+    diff = np.abs(wrap180(dev - l0)) if o.modular else np.abs(dev - l0)
+    return Replay(mode, inst_name, out_name, len(rows), dev,
+                  np.array(l1_raw, dtype=float) * o.fmt.scale, np.asarray(l0, dtype=float),
+                  equal, first, float(diff.max()), float(o.error) + 0.005)
+
+
+def plot(r: Replay, path: Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    i = np.arange(r.n)
+    a1.plot(i, r.device, ".", ms=3, label="device (as printed)")
+    a1.plot(i, r.l1, "-", lw=0.8, label="L1 twin")
+    a1.plot(i, r.l0, "--", lw=0.8, label="L0 float model")
+    a1.set_ylabel(f"{r.output} [deg]")
+    a1.legend(fontsize=8)
+    a1.set_title(f"replay of {r.mode}: {r.instance}, {r.n} samples, "
+                 f"L1 printed = device on {r.l1_text_equal}")
+    d0 = wrap180(r.device - r.l0)
+    a2.plot(i, d0, ".", ms=2, label="device - L0")
+    a2.axhline(r.bound_deg, color="r", lw=0.6)
+    a2.axhline(-r.bound_deg, color="r", lw=0.6, label="manifest bound + printing")
+    a2.set_xlabel("sample")
+    a2.set_ylabel("[deg]")
+    a2.legend(fontsize=8)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
