@@ -26,6 +26,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from inclino.codegen.ir import BlockIR
 from inclino.codegen.twin import Twin
 from inclino.models.angles import wrap180
 from inclino.models.design import Design
@@ -46,16 +47,15 @@ class ReplayError(ValueError):
     pass
 
 
+_IRS: dict[str, dict[str, BlockIR]] = {}
+
+
 def bam16_text(bam: int) -> str:
     """A 16-bit binary angle in degrees as firmware/app/app_fmt.c prints it."""
     cdeg = (bam * 36000 + 32768) >> 16
     if cdeg >= 36000:
         cdeg -= 36000
     return f"{cdeg // 100}.{cdeg % 100:02d}"
-
-
-def _bam16_deg(value_deg: float) -> float:
-    return value_deg
 
 
 @dataclass
@@ -92,7 +92,9 @@ def replay(design: Design, meta: dict[str, str], header: list[str],
         raise ReplayError(f"recording of {mode!r} lacks the column(s) {missing} (header {header})")
     if not rows:
         raise ReplayError("the recording has no rows")
-    ir = next(i for i in lower_system(design) if i.instance == inst_name)
+    if design.sha256 not in _IRS:  # lowering walks every scenario: once per design
+        _IRS[design.sha256] = {i.instance: i for i in lower_system(design)}
+    ir = _IRS[design.sha256][inst_name]
     sig = {s.name: s for s in (*ir.inputs, *ir.outputs)}
     raw_in: dict[str, list[int]] = {}
     real_in: dict[str, NDArray[np.float64]] = {}

@@ -186,3 +186,55 @@ def test_erase_and_reset_ask_first_and_do_nothing_unconfirmed(vdev, capsys, monk
     assert "reset=ok" in capsys.readouterr().out
     with tc.open_port(vdev.port) as c:
         assert c.command("s").value("calibration_source").startswith("defaults")
+
+
+# --- record and replay ------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def turn_csv(tmp_path_factory) -> Path:
+    from inclino.verification.vdevice import SEGMENTS, scenario_csv
+
+    return scenario_csv(tmp_path_factory.mktemp("rec"), "turn", SEGMENTS["turn"])
+
+
+@pytest.mark.parametrize("mode", ["e", "j", "m"])
+def test_record_then_replay_is_bit_exact(turn_csv, tmp_path, capsys, mode):
+    """A turning board (e, j: every azimuth; m: the tilt of a flat board) recorded
+    for 2 s, replayed: the twin prints what the device printed on every row."""
+    with VirtualDevice(turn_csv, tmp_path / "eeprom.bin", tmp_path / "tty") as dev:
+        assert inclino("device", "record", "--port", dev.port, "--mode", mode, "--seconds", "2",
+                       "--out", str(tmp_path / "run.csv"), "--quiet") == 0
+    text = (tmp_path / "run.csv").read_text()
+    assert text.startswith(f"# mode={mode}\n") and "# s.calibration_source=" in text
+    rows = [ln for ln in text.splitlines() if ln[:1].isdigit()]
+    assert len(rows) >= 200
+    assert inclino("replay", str(tmp_path / "run.csv"), "--plot", str(tmp_path / "r.png")) == 0
+    out = capsys.readouterr().out
+    assert f"equal to the device on {len(rows)} of {len(rows)} samples" in out
+    assert (tmp_path / "r.png").exists()
+
+
+def test_replay_refuses_n_and_names_a_torn_row(tmp_path, capsys):
+    p = tmp_path / "n.csv"
+    p.write_text("# mode=n\ni,cf_azimuth_deg,mmc_azimuth_deg,gyro_rect_deg,gyro_trap_deg\n"
+                 "0,1.00,1.00,1.00,1.00\n")
+    assert inclino("replay", str(p)) == 2
+    assert "n prints outputs only" in capsys.readouterr().err
+    p.write_text("# mode=e\ni,mx_cal,my_cal,azimuth_deg\n0,1.25,2.00,10.00\n1,1.25\n")
+    assert inclino("replay", str(p)) == 2
+    assert f"{p}:4: 2 fields, the header has 4" in capsys.readouterr().err
+
+
+def test_replay_finds_a_changed_value(turn_csv, tmp_path, capsys):
+    with VirtualDevice(turn_csv, tmp_path / "eeprom.bin", tmp_path / "tty") as dev:
+        assert inclino("device", "record", "--port", dev.port, "--mode", "e", "--seconds", "1",
+                       "--out", str(tmp_path / "run.csv"), "--quiet") == 0
+    lines = (tmp_path / "run.csv").read_text().splitlines()
+    k = next(i for i, ln in enumerate(lines) if ln.startswith("10,"))
+    f = lines[k].split(",")
+    f[3] = f"{(float(f[3]) + 0.01) % 360:.2f}"  # one centidegree off on row 10
+    lines[k] = ",".join(f)
+    (tmp_path / "run.csv").write_text("\n".join(lines) + "\n")
+    assert inclino("replay", str(tmp_path / "run.csv")) == 1
+    assert "first difference at row 10" in capsys.readouterr().out
