@@ -214,3 +214,16 @@ def test_read_back_names_every_difference():
     rb = P.ReadBack({"a.x": 1, "a.y": -2, "a.z": 3}, {"a.x": "1", "a.y": "-3"})
     assert not rb.equal and rb.mismatches == [("a.y", -2, "-3"), ("a.z", 3, None)]
     assert P.ReadBack({"a.x": 1}, {"a.x": "1", "b": "x"}).equal
+
+
+def test_method_device_runs_the_boards_own_calibrations(dev, csvs):
+    guide = ScenarioGuide(dev, csvs, {"device_k": "flat", "device_a": "turn", "device_b": "turn",
+                                      "device_f": "turn", "device_g": "turn"})
+    with tc.open_port(dev.port) as c:
+        out = C.calibrate_on_device(c, guide)
+    assert guide.asked == ["device_k", "device_a", "device_b", "device_f", "device_g"]
+    for letter in "kabfg":
+        assert out[letter].complete and out[letter].value("stored") == "yes", letter
+    # the device's (1.11) on the strong hard iron: (max + min) / 2 near 32768 + 0.15 * 1024
+    assert abs(float(out["a"].value("offset_x")) - (32768 + 0.150 * 1024)) < 15
+    assert out["s"].value("calibration_source") == "eeprom"
