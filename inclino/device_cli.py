@@ -178,20 +178,26 @@ def _sample_rate() -> float:
 def cmd_record(args: argparse.Namespace) -> int:
     rows = round(args.seconds * _sample_rate())
     with _open(args) as c:
-        cal = c.command("s")
-        reply = run_with_progress(c, args.mode, args.quiet, stop_after_rows=rows)
-    write_recording(Path(args.out), reply, cal)
+        before = c.set_exact(True)  # integers bit for bit, when the firmware has `x`
+        try:
+            cal = c.command("s")
+            reply = run_with_progress(c, args.mode, args.quiet, stop_after_rows=rows)
+        finally:
+            if before is False:
+                c.set_exact(False)
+    write_recording(Path(args.out), reply, cal, exact=before is not None)
     _note(f"wrote {args.out}: {len(reply.rows)} rows of {args.mode} {reply.name}, "
           f"dropped_lines={reply.dropped_lines}")
     return 0
 
 
-def write_recording(path: Path, reply: tc.Reply, cal: tc.Reply) -> None:
-    """A recording: '# key=value' lines (the mode, the calibration in use from `s`),
-    then the stream's CSV header and rows, as the device printed them."""
+def write_recording(path: Path, reply: tc.Reply, cal: tc.Reply, exact: bool = False) -> None:
+    """A recording: '# key=value' lines (the mode, exact output on or off, the
+    calibration in use from `s`), then the stream's CSV header and rows, as the
+    device printed them."""
     path.parent.mkdir(parents=True, exist_ok=True)
     head = [f"# mode={reply.letter}", f"# name={reply.name}",
-            f"# dropped_lines={reply.dropped_lines}"]
+            f"# exact={'on' if exact else 'off'}", f"# dropped_lines={reply.dropped_lines}"]
     head += [f"# s.{k}={v}" for k, v in cal.results]
     body = [",".join(reply.header or [])] + [",".join(r) for r in reply.rows]
     path.write_text("\n".join(head + body) + "\n")

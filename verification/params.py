@@ -131,5 +131,12 @@ class ReadBack:
 
 
 def read_back(client: TerminalClient, sent: Mapping[str, int]) -> ReadBack:
-    """``s`` and a bit-for-bit comparison of every sent parameter."""
-    return ReadBack(dict(sent), client.command("s").values)
+    """``s`` in exact output (``x``: every parameter as its raw integer) and a
+    bit-for-bit comparison of every sent parameter; the output mode is restored."""
+    before = client.set_exact(True)
+    try:
+        values = client.command("s").values
+    finally:
+        if before is False:
+            client.set_exact(False)
+    return ReadBack(dict(sent), values)

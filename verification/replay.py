@@ -9,10 +9,12 @@ so the recording's own columns feed the block that made the stream's angle:
     j  bm_azimuth  (2.12) on mx_cal, my_cal  -> azimuth_deg
     m  attitude    (2.7)  on ax_cal..az_cal  -> tilt_deg
 
-L1 (the Python twin of the generated C, codegen/twin.py) gives the binary angle,
-printed as the firmware prints it (app_fmt.c, centidegrees rounded half up): it
-must equal the device's column character for character, i.e. bit for bit at the
-printed resolution. L0 (the CasADi float model) gives the real angle; its
+L1 (the Python twin of the generated C, codegen/twin.py) gives the binary angle.
+A recording made in the firmware's exact output (``x``; ``# exact=on``) holds
+every value as its integer, and L1 must equal it bit for bit; one made without
+it holds degrees with 2 decimals, and L1 printed as the firmware prints
+(app_fmt.c, centidegrees rounded half up) must equal it character for character.
+L0 (the CasADi float model) gives the real angle; its
 difference from the device stays inside the manifest's bound plus the printing's
 half centidegree.
 
@@ -96,6 +98,7 @@ def replay(design: Design, meta: dict[str, str], header: list[str],
         _IRS[design.sha256] = {i.instance: i for i in lower_system(design)}
     ir = _IRS[design.sha256][inst_name]
     sig = {s.name: s for s in (*ir.inputs, *ir.outputs)}
+    exact = meta.get("exact") == "on"  # every value printed as its raw integer
     raw_in: dict[str, list[int]] = {}
     real_in: dict[str, NDArray[np.float64]] = {}
     for name, c in inputs.items():
@@ -103,7 +106,7 @@ def replay(design: Design, meta: dict[str, str], header: list[str],
         scale = sig[name].fmt.scale
         vals = []
         for k, r in enumerate(rows):
-            x = float(r[j]) / scale
+            x = float(r[j]) / (1.0 if exact else scale)
             if abs(x - round(x)) > 1e-6:
                 raise ReplayError(f"row {k + 1}, column {c}: {r[j]} is not a multiple of "
                                   f"{scale:g} ({sig[name].fmt.text})")
@@ -115,13 +118,13 @@ def replay(design: Design, meta: dict[str, str], header: list[str],
     l1_raw = outs[out_name]
     jcol = header.index(col)
     device_text = [r[jcol] for r in rows]
-    l1_text = [bam16_text(int(v)) for v in l1_raw]
+    l1_text = [str(int(v)) if exact else bam16_text(int(v)) for v in l1_raw]
     equal = sum(a == b for a, b in zip(l1_text, device_text, strict=True))
     first = next((k for k, (a, b) in enumerate(zip(l1_text, device_text, strict=True))
                   if a != b), None)
     blk = next(i for i in system(design) if i.name == inst_name).block
     l0 = evaluate_block(blk, real_in)[out_name]
-    dev = np.array([float(t) for t in device_text])
+    dev = np.array([float(t) * (o.fmt.scale if exact else 1.0) for t in device_text])
     diff = np.abs(wrap180(dev - l0)) if o.modular else np.abs(dev - l0)
     return Replay(mode, inst_name, out_name, len(rows), dev,
                   np.array(l1_raw, dtype=float) * o.fmt.scale, np.asarray(l0, dtype=float),

@@ -416,6 +416,20 @@ class TerminalClient:
             garbage.append(f"unexpected line {ln!r}")
         return False
 
+    def set_exact(self, on: bool) -> bool | None:
+        """Exact output (the firmware's ``x`` toggles it: every value as the integer
+        of its C type) on or off. Returns the state before, or None when the
+        firmware has no ``x`` (then nothing changed)."""
+        try:
+            state = self.command("x").value("exact") == "on"
+        except DeviceError as e:
+            if "unknown command" in e.device_message:
+                return None
+            raise
+        if state != on:
+            self.command("x")
+        return not state
+
     def exchange(self, line: str, timeout: float | None = None) -> str:
         """Send one line, return the next line received (a sample-by-sample mode)."""
         self.send_line(line)
