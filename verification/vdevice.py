@@ -131,3 +131,16 @@ def scenario_csv(out_dir: Path, name: str, segment: str, sensors: str = STRONG_E
                 if all(abs(float(ln.split(",")[i]) - float(last[i])) < 1e-9 for i in cols)]
         csv.write_text("\n".join([lines[0], *keep]) + "\n")
     return csv
+
+
+def build() -> Path:
+    """``make firmware-host`` (up to date: no work); the executable, or an error
+    with make's output."""
+    import shutil
+
+    if shutil.which("make") is None:
+        raise RuntimeError("make is needed to build build/firmware/inclino-device")
+    r = subprocess.run(["make", "-s", "firmware-host"], cwd=REPO, capture_output=True, text=True)
+    if r.returncode != 0 or not EXE.exists():
+        raise RuntimeError(f"make firmware-host failed:\n{r.stdout}\n{r.stderr}")
+    return EXE

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import binascii
 import re
-import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -20,17 +19,14 @@ from inclino.models.design import load_design
 from inclino.verification import calibrate as C
 from inclino.verification import params as P
 from inclino.verification import terminal_client as tc
-from inclino.verification.vdevice import SEGMENTS, VirtualDevice, scenario_csv
+from inclino.verification.vdevice import SEGMENTS, VirtualDevice, build, scenario_csv
 
 REPO = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture(scope="module")
 def csvs(tmp_path_factory) -> dict[str, Path]:
-    if shutil.which("make") is None:
-        pytest.fail("make is needed to build build/firmware/inclino-device")
-    r = subprocess.run(["make", "-s", "firmware-host"], cwd=REPO, capture_output=True, text=True)
-    assert r.returncode == 0, r.stdout + r.stderr
+    build()
     d = tmp_path_factory.mktemp("cal")
     out = {k: scenario_csv(d, k, v) for k, v in SEGMENTS.items()}
     # a slow turn: an eighth of a turn per 500-sample batch

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import os
 import pty
-import shutil
 import struct
 import subprocess
 import sys
@@ -17,7 +16,7 @@ from pathlib import Path
 
 import pytest
 from inclino.verification import terminal_client as tc
-from inclino.verification.vdevice import VirtualDevice
+from inclino.verification.vdevice import VirtualDevice, build
 
 from inclino.cli import main
 
@@ -29,10 +28,7 @@ def still_csv(tmp_path_factory) -> Path:
     from inclino.models.design import load_design
     from inclino.models.simulate import simulate, write_csv
 
-    if shutil.which("make") is None:
-        pytest.fail("make is needed to build build/firmware/inclino-device")
-    r = subprocess.run(["make", "-s", "firmware-host"], cwd=REPO, capture_output=True, text=True)
-    assert r.returncode == 0, r.stdout + r.stderr
+    build()
     d = tmp_path_factory.mktemp("devcli")
     toml = d / "still.toml"
     toml.write_text('name = "devcli_still"\ndescription = "device cli test"\nseed = 5\n'
@@ -114,13 +110,17 @@ def test_not_an_inclino_board_is_a_timeout_naming_the_command(capsys):
 
 
 def test_device_killed_mid_transfer_keeps_the_rows_received(still_csv, tmp_path):
-    """The device at 1x speed (a 500-sample batch takes 5 s); killed after 1.5 s."""
+    """The device at 1x speed (a 500-sample batch takes 5 s), killed 1 s into `l`."""
     dev = VirtualDevice(still_csv, tmp_path / "eeprom.bin", tmp_path / "tty", "--speed", "1")
     out = tmp_path / "l.csv"
     cli = subprocess.Popen([sys.executable, "-m", "inclino", "device", "run", "l", "--port",
                             dev.port, "--out", str(out), "--timeout", "2", "--quiet"],
                            stderr=subprocess.PIPE, text=True)
-    time.sleep(1.5)
+    deadline = time.monotonic() + 60.0
+    while "led_red=1" not in dev.control("status"):  # the batch has begun
+        assert time.monotonic() < deadline and cli.poll() is None, "l never started"
+        time.sleep(0.05)
+    time.sleep(1.0)  # about 100 samples at 1x
     dev.kill()
     _, err = cli.communicate(timeout=30)
     assert cli.returncode == 2, err

@@ -7,8 +7,6 @@ device (``make firmware-host``) checks the same client against the firmware."""
 
 from __future__ import annotations
 
-import shutil
-import subprocess
 from collections.abc import Callable
 from pathlib import Path
 
@@ -239,12 +237,9 @@ def test_missing_port_is_a_port_error(tmp_path):
 def vdev(tmp_path_factory):
     from inclino.models.design import load_design
     from inclino.models.simulate import simulate, write_csv
-    from inclino.verification.vdevice import EXE, VirtualDevice
+    from inclino.verification.vdevice import EXE, VirtualDevice, build
 
-    if shutil.which("make") is None:
-        pytest.fail("make is needed to build build/firmware/inclino-device")
-    r = subprocess.run(["make", "-s", "firmware-host"], cwd=REPO, capture_output=True, text=True)
-    assert r.returncode == 0, r.stdout + r.stderr
+    build()
     d = tmp_path_factory.mktemp("tcvd")
     toml = d / "still.toml"
     toml.write_text('name = "tc_still"\ndescription = "client test"\nseed = 3\n'
