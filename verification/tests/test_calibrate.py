@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 from inclino.models.design import load_design
 from inclino.verification import calibrate as C
+from inclino.verification import device_accuracy as A
 from inclino.verification import params as P
 from inclino.verification import terminal_client as tc
 from inclino.verification.vdevice import SEGMENTS, VirtualDevice, build, scenario_csv
@@ -30,6 +31,7 @@ def csvs(tmp_path_factory) -> dict[str, Path]:
     d = tmp_path_factory.mktemp("cal")
     out = {k: scenario_csv(d, k, v) for k, v in SEGMENTS.items()}
     # a slow turn: an eighth of a turn per 500-sample batch
+    out.update(A.pose_scenarios(d))
     out["slow_turn"] = scenario_csv(d, "slow_turn", 'kind = "turn_z"\nturns = 1\nramp_s = 0.5\n'
                                     'duration_s = 40\nlabel = "cal_turn"')
     return out
@@ -47,7 +49,7 @@ class ScenarioGuide:
 
     def ask(self, step: str, text: str) -> None:
         self.asked.append(step)
-        key = self.override.get(step, "turn" if step.startswith("turn") else step)
+        key = self.override.get(step, "turn" if step.startswith(("turn", "device_")) else step)
         self.dev.control(f"scenario {self.csvs[key]}")
 
     def say(self, text: str) -> None:
@@ -213,8 +215,7 @@ def test_read_back_names_every_difference():
 
 
 def test_method_device_runs_the_boards_own_calibrations(dev, csvs):
-    guide = ScenarioGuide(dev, csvs, {"device_k": "flat", "device_a": "turn", "device_b": "turn",
-                                      "device_f": "turn", "device_g": "turn"})
+    guide = ScenarioGuide(dev, csvs, {"device_k": "flat"})
     with tc.open_port(dev.port) as c:
         out = C.calibrate_on_device(c, guide)
     assert guide.asked == ["device_k", "device_a", "device_b", "device_f", "device_g"]
@@ -223,3 +224,23 @@ def test_method_device_runs_the_boards_own_calibrations(dev, csvs):
     # the device's (1.11) on the strong hard iron: (max + min) / 2 near 32768 + 0.15 * 1024
     assert abs(float(out["a"].value("offset_x")) - (32768 + 0.150 * 1024)) < 15
     assert out["s"].value("calibration_source") == "eeprom"
+
+
+def test_the_boards_own_method_measures_what_the_float_model_predicts(dev, csvs, capsys):
+    """After k, a, b on the device, the MMC azimuth (e) on 8 headings and the tilt (m)
+    on 3 tilts equal the float model's prediction from the same scenario files
+    (device_accuracy.predict) to the fixed-point path: the 0.25-count calibrated
+    counts (0.07 deg of azimuth at 208 counts) and the printing (0.005 deg), plus
+    the sample noise of 100-row means (2 counts / 208 / sqrt(100) = 0.06 deg)."""
+    guide = ScenarioGuide(dev, csvs, {"device_k": "flat"})
+    with tc.open_port(dev.port) as c:
+        C.calibrate_on_device(c, guide)
+        got = A.measure(c, lambda p: dev.control(f"scenario {csvs[p]}"), "board's own k, a, b")
+    want = A.predict(load_design(), csvs)[0]
+    with capsys.disabled():
+        print("\n" + A.table([want, got]))
+    for g, w in zip(got.azimuth_err_deg, want.azimuth_err_deg, strict=True):
+        assert abs(g - w) < 0.25, (got.azimuth_err_deg, want.azimuth_err_deg)
+    for g, w in zip(got.tilt_err_deg, want.tilt_err_deg, strict=True):
+        assert abs(g - w) < 0.03, (got.tilt_err_deg, want.tilt_err_deg)
+    assert got.azimuth_max_abs > 3.0  # the coupled soft iron the per-axis method leaves
