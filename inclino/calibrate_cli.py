@@ -88,7 +88,9 @@ def print_summary(cal: Any) -> None:
         r = cal.residuals[part]
         print(f"{part:<5} turn: {len(t.raw)} samples in {t.batches} batch(es), coverage "
               f"{t.coverage:.0%}; radius residual {r['radius_rms_pct_before']:.2f} % -> "
-              f"{r['radius_rms_pct_after']:.2f} %, expected heading error (RMS) "
+              f"{r['radius_rms_pct_after']:.2f} %; expected heading error (RMS) of the "
+              f"calibration {r['heading_sys_deg_before']:.2f} -> "
+              f"{r['heading_sys_deg_after']:.2f} deg, per sample with the noise "
               f"{r['heading_rms_deg_before']:.2f} -> {r['heading_rms_deg_after']:.2f} deg")
     a = cal.residuals["accel"]
     print(f"accel six faces: | |a| - 1 g | RMS {a['g_rms_mg_before']:.2f} -> "

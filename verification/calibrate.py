@@ -208,10 +208,11 @@ def default_values(design: Design) -> dict[str, float]:
 def residuals(design: Design, turns: dict[str, MagTurn], faces: list[Face],
               before: dict[str, float], after: dict[str, float]) -> dict[str, dict[str, float]]:
     """Radius residuals of the turns (RMS of |W (m - c)| about its mean, % of the
-    mean) and the heading error they imply (RMS, deg: a radial residual r of a
-    circle of radius R is a heading error of up to r / R rad; the RMS over the
-    circle of an ellipse's heading error is its RMS radius residual over R), and
-    the accelerometer's |a| - 1 g over the six faces (RMS, mg)."""
+    mean) and the heading error they imply (RMS, deg: an ellipse whose radius
+    varies by r RMS on a circle of radius R turns the heading by about r / R rad
+    RMS): per sample (noise included) and the calibration's own (the radius
+    averaged per 10 deg sector first); and the accelerometer's |a| - 1 g over
+    the six faces (RMS, mg)."""
     out: dict[str, dict[str, float]] = {}
     for part, turn in turns.items():
         row: dict[str, float] = {}
@@ -219,9 +220,13 @@ def residuals(design: Design, turns: dict[str, MagTurn], faces: list[Face],
             c, w = _matrix(vals, part)
             m = (turn.raw.astype(float) - c) @ w.T
             r = np.hypot(m[:, 0], m[:, 1])
-            # heading of the calibrated point against the ideal circle through it
             row[f"radius_rms_pct_{tag}"] = float(100 * np.std(r) / np.mean(r))
             row[f"heading_rms_deg_{tag}"] = float(np.degrees(np.std(r) / np.mean(r)))
+            # the calibration's own part: the radius averaged in each 10 deg sector
+            # (the noise averages out), its spread over the sectors
+            sec = np.floor((np.arctan2(m[:, 1], m[:, 0]) + math.pi) / (2 * math.pi) * SECTORS)
+            means = np.array([r[sec == k].mean() for k in np.unique(sec)])
+            row[f"heading_sys_deg_{tag}"] = float(np.degrees(np.std(means) / np.mean(r)))
         out[part] = row
     lsb = design.accel.lsb_per_g
     acc = np.vstack([f.accel for f in faces]).astype(float)

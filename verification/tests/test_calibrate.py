@@ -98,6 +98,7 @@ def test_host_fit_recovers_the_scenario_errors(dev, csvs, tmp_path):
     for part in ("mmc", "bm"):
         assert r[part]["radius_rms_pct_after"] < r[part]["radius_rms_pct_before"] / 10
         assert r[part]["heading_rms_deg_after"] < 1.0
+        assert r[part]["heading_sys_deg_after"] < 0.4 < r[part]["heading_sys_deg_before"]
     assert r["accel"]["g_rms_mg_after"] < r["accel"]["g_rms_mg_before"] / 10
     # raw values: nearest, ties to even, in the manifest's formats
     fm = P.param_formats()
