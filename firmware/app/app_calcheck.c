@@ -53,10 +53,26 @@ void app_turn_init(app_turn_t *t)
     t->n = 0u;
     t->kept = 0u;
     t->extra = false;
+    t->min_x = 0;
+    t->max_x = 0;
+    t->min_y = 0;
+    t->max_y = 0;
 }
 
 void app_turn_add(app_turn_t *t, int32_t x, int32_t y)
 {
+    if (t->n == 0u || x < t->min_x) {
+        t->min_x = x;
+    }
+    if (t->n == 0u || x > t->max_x) {
+        t->max_x = x;
+    }
+    if (t->n == 0u || y < t->min_y) {
+        t->min_y = y;
+    }
+    if (t->n == 0u || y > t->max_y) {
+        t->max_y = y;
+    }
     if (t->n % APP_CALCHECK_TURN_DECIMATION == 0u && t->kept < APP_CALCHECK_TURN_POINTS) {
         t->x[t->kept] = x;
         t->y[t->kept] = y;
@@ -73,8 +89,10 @@ void app_turn_add(app_turn_t *t, int32_t x, int32_t y)
     }
 }
 
-uint32_t app_turn_span_bam16(const app_turn_t *t, int32_t cx2, int32_t cy2)
+uint32_t app_turn_span_bam16(const app_turn_t *t)
 {
+    const int32_t cx2 = t->max_x + t->min_x; /* twice the centre (1.11) */
+    const int32_t cy2 = t->max_y + t->min_y;
     int32_t acc = 0; /* unwrapped angle relative to the first point, BAM16 */
     int32_t lo = 0;
     int32_t hi = 0;
@@ -135,10 +153,10 @@ app_calcheck_t app_calcheck_still(const app_spread3_t *accel, const app_spread3_
     return r;
 }
 
-app_calcheck_t app_calcheck_turn(const app_turn_t *t, int32_t cx2, int32_t cy2)
+app_calcheck_t app_calcheck_turn(const app_turn_t *t)
 {
     app_calcheck_t r;
-    r.measured = app_turn_span_bam16(t, cx2, cy2);
+    r.measured = app_turn_span_bam16(t);
     r.limit = APP_CALCHECK_TURN_MIN_BAM16;
     r.ok = r.measured >= r.limit;
     r.axis = 0u;
@@ -168,4 +186,67 @@ void app_calcheck_line(app_line_t *l, char cmd, const app_calcheck_t *r)
         app_line_str(l, " deg (one full turn)");
     }
     app_line_str(l, "; calibration kept");
+}
+
+void app_calcheck_begin(app_calcheck_batch_t *b, char letter)
+{
+    if (letter == 'k') {
+        b->kind = (uint8_t)APP_CHECK_STILL;
+    } else if (letter == 'a' || letter == 'b') {
+        b->kind = (uint8_t)APP_CHECK_TURN_MMC;
+    } else if (letter == 'f' || letter == 'g') {
+        b->kind = (uint8_t)APP_CHECK_TURN_BM;
+    } else {
+        b->kind = (uint8_t)APP_CHECK_NONE;
+    }
+    app_spread3_init(&b->acc);
+    app_spread3_init(&b->gyr);
+    app_turn_init(&b->turn);
+}
+
+void app_calcheck_imu(app_calcheck_batch_t *b, const int16_t accel[3], const int16_t gyro[3])
+{
+    if (b->kind == (uint8_t)APP_CHECK_STILL) {
+        app_spread3_add(&b->acc, accel);
+        app_spread3_add(&b->gyr, gyro);
+    }
+}
+
+void app_calcheck_mag(app_calcheck_batch_t *b, int32_t x, int32_t y)
+{
+    if (b->kind == (uint8_t)APP_CHECK_TURN_MMC || b->kind == (uint8_t)APP_CHECK_TURN_BM) {
+        app_turn_add(&b->turn, x, y);
+    }
+}
+
+void app_calcheck_raw(app_calcheck_batch_t *b, const inc_raw_t *raw)
+{
+    if (b->kind == (uint8_t)APP_CHECK_STILL) {
+        const int16_t a[3] = {raw->accel_x, raw->accel_y, raw->accel_z};
+        const int16_t g[3] = {raw->gyro_x, raw->gyro_y, raw->gyro_z};
+        app_calcheck_imu(b, a, g);
+    } else if (b->kind == (uint8_t)APP_CHECK_TURN_MMC) {
+        app_calcheck_mag(b, raw->mmc_x, raw->mmc_y);
+    } else if (b->kind == (uint8_t)APP_CHECK_TURN_BM) {
+        app_calcheck_mag(b, raw->bm_x, raw->bm_y);
+    } else {
+        /* nothing checked */
+    }
+}
+
+app_calcheck_t app_calcheck_verdict(const app_calcheck_batch_t *b)
+{
+    app_calcheck_t r;
+    if (b->kind == (uint8_t)APP_CHECK_STILL) {
+        return app_calcheck_still(&b->acc, &b->gyr);
+    }
+    if (b->kind == (uint8_t)APP_CHECK_TURN_MMC || b->kind == (uint8_t)APP_CHECK_TURN_BM) {
+        return app_calcheck_turn(&b->turn);
+    }
+    r.ok = true;
+    r.measured = 0u;
+    r.limit = 0u;
+    r.axis = 0u;
+    r.gyro = false;
+    return r;
 }

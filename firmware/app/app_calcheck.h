@@ -26,6 +26,7 @@
 #include <stdint.h>
 
 #include "app_fmt.h"
+#include "inc_chain_types.h"
 #include "inc_checks.h"
 
 #define APP_CALCHECK_TURN_DECIMATION 10u
@@ -46,6 +47,7 @@ uint32_t app_spread3_worst(const app_spread3_t *s, uint8_t *axis);
 typedef struct {
     int32_t x[APP_CALCHECK_TURN_POINTS + 1u]; /* + the last sample */
     int32_t y[APP_CALCHECK_TURN_POINTS + 1u];
+    int32_t min_x, max_x, min_y, max_y; /* of every sample: the centre (1.11) */
     uint16_t n; /* samples offered */
     uint8_t kept; /* points stored */
     bool extra; /* the latest sample is in x[kept], y[kept] */
@@ -54,11 +56,11 @@ typedef struct {
 void app_turn_init(app_turn_t *t);
 /* One sample's raw x, y (every sample of the batch; decimated inside). */
 void app_turn_add(app_turn_t *t, int32_t x, int32_t y);
-/* Span of the kept points' angle about the centre (cx2 / 2, cy2 / 2), in
- * BAM16 steps (65536 = one turn; more than one turn is more than 65536).
- * cx2, cy2 are max + min (1.11) of the batch, so the centre keeps its half
- * count. Fewer than 2 points give 0. */
-uint32_t app_turn_span_bam16(const app_turn_t *t, int32_t cx2, int32_t cy2);
+/* Span of the kept points' angle about the batch's own centre ((max + min) / 2
+ * of x and y over every sample, (1.11), kept to the half count), in BAM16
+ * steps (65536 = one turn; more than one turn is more than 65536). Fewer than
+ * 2 points give 0. */
+uint32_t app_turn_span_bam16(const app_turn_t *t);
 
 /* "stillness" / "coverage" verdicts for the ERR line (app_cmd.c). */
 typedef struct {
@@ -70,7 +72,33 @@ typedef struct {
 } app_calcheck_t;
 
 app_calcheck_t app_calcheck_still(const app_spread3_t *accel, const app_spread3_t *gyro);
-app_calcheck_t app_calcheck_turn(const app_turn_t *t, int32_t cx2, int32_t cy2);
+app_calcheck_t app_calcheck_turn(const app_turn_t *t);
+
+/* The check of one batch command, chosen by its letter: k stillness, a b the
+ * MMC5633's turn, f g the BM1422's, any other none (always ok). */
+typedef enum {
+    APP_CHECK_NONE = 0,
+    APP_CHECK_STILL,
+    APP_CHECK_TURN_MMC,
+    APP_CHECK_TURN_BM
+} app_check_kind_t;
+
+typedef struct {
+    uint8_t kind; /* app_check_kind_t */
+    app_spread3_t acc;
+    app_spread3_t gyr;
+    app_turn_t turn;
+} app_calcheck_batch_t;
+
+void app_calcheck_begin(app_calcheck_batch_t *b, char letter);
+/* One sample: the IMU's raw accel and gyro (stillness), or one magnetometer's
+ * raw x, y (turn); what the batch's kind does not check is ignored. */
+void app_calcheck_imu(app_calcheck_batch_t *b, const int16_t accel[3], const int16_t gyro[3]);
+void app_calcheck_mag(app_calcheck_batch_t *b, int32_t x, int32_t y);
+/* The same from a whole raw sample (generated/inc_chain_types.h). */
+void app_calcheck_raw(app_calcheck_batch_t *b, const inc_raw_t *raw);
+/* May the batch's result be stored? */
+app_calcheck_t app_calcheck_verdict(const app_calcheck_batch_t *b);
 
 /* The refusal line of command `cmd` for a verdict that is not ok, e.g.
  *   ERR k: board moved: gyro_z spread 5895 counts > 19 (stillness limit); calibration kept

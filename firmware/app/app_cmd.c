@@ -132,6 +132,7 @@ static struct {
     phase_t phase;
     uint16_t n;
     uint32_t dropped0;
+    app_calcheck_batch_t check; /* stillness of k, turn of a, b, f, g */
     bool stop;
     bool failed;
     const char *fail_part;
@@ -144,13 +145,10 @@ static struct {
             } mm;
             int16_t hi_min[3]; /* hard-iron corrected extremes (b, g) */
             int16_t hi_max[3];
-            app_turn_t turn; /* coverage of a, b, f, g (app_calcheck.h) */
         } mag;
         struct {
             inc_accel_offset_accumulate_state_t acc;
             inc_gyro_offset_accumulate_state_t gyr;
-            app_spread3_t acc_spread; /* stillness of k (app_calcheck.h) */
-            app_spread3_t gyr_spread;
         } imu;
         struct {
             inc_comp_filter_state_t cf;
@@ -554,7 +552,7 @@ static void mag_sample(const mag_desc_t *d, mag_op_t op)
     d->load(&p);
     if (op == MAG_HARD || op == MAG_SOFT) {
         d->minmax(raw); /* (1.11) (1.19) */
-        app_turn_add(&s_job.u.mag.turn, raw[0], raw[1]);
+        app_calcheck_mag(&s_job.check, raw[0], raw[1]);
     }
     if (op == MAG_HARD || op == MAG_CHECK) {
         for (i = 0u; i < 3u; i++) {
@@ -585,10 +583,9 @@ static void mag_sample(const mag_desc_t *d, mag_op_t op)
 
 /* One full turn of the horizontal field about the batch's centre (1.11)?
  * Else the refusal line (app_calcheck.h); nothing is stored. */
-static bool mag_covered(const mag_desc_t *d)
+static bool mag_covered(void)
 {
-    app_calcheck_t r = app_calcheck_turn(&s_job.u.mag.turn, d->extreme(0u, true) + d->extreme(0u, false),
-                                         d->extreme(1u, true) + d->extreme(1u, false));
+    const app_calcheck_t r = app_calcheck_verdict(&s_job.check);
     if (!r.ok) {
         app_line_t l;
         app_calcheck_line(&l, s_job.info->letter, &r);
@@ -610,7 +607,7 @@ static void mag_finish(const mag_desc_t *d, mag_op_t op)
             mag_res("min", i, d->extreme(i, false), 0u);
         }
         mag_print_offsets(d, NULL, &p);
-        if (mag_covered(d)) {
+        if (mag_covered()) {
             d->save(&p);
             store_result(d->flag_hard);
         }
@@ -626,7 +623,7 @@ static void mag_finish(const mag_desc_t *d, mag_op_t op)
             mag_res("delta", i, d->extreme(i, true) - d->extreme(i, false), 1u);
         }
         mag_print_scales(NULL, &p);
-        if (mag_covered(d)) {
+        if (mag_covered()) {
             d->save(&p);
             store_result(d->flag_soft);
         }
@@ -678,8 +675,7 @@ static void imu_sample(char c)
         ain.z_cnt = s.accel_raw[2];
         inc_accel_offset_accumulate_step(&s_job.u.imu.acc, &ain, &aout); /* (1.4) */
         app_imu_gyro_accumulate(&s_job.u.imu.gyr, &s); /* (1.8) */
-        app_spread3_add(&s_job.u.imu.acc_spread, s.accel_raw);
-        app_spread3_add(&s_job.u.imu.gyr_spread, s.gyro_raw);
+        app_calcheck_imu(&s_job.check, s.accel_raw, s.gyro_raw);
         for (i = 0u; i < 3u; i++) {
             csv_i(&l, s.accel_raw[i]);
         }
@@ -719,7 +715,7 @@ static void imu_finish(char c)
     if (c == 'k') {
         inc_accel_offset_finalize_in_t ain;
         inc_accel_offset_finalize_out_t aout;
-        const app_calcheck_t still = app_calcheck_still(&s_job.u.imu.acc_spread, &s_job.u.imu.gyr_spread);
+        const app_calcheck_t still = app_calcheck_verdict(&s_job.check);
         if (!still.ok) { /* the board moved: the calibration in use stays */
             app_line_t l;
             app_calcheck_line(&l, c, &still);
@@ -939,14 +935,12 @@ void app_cmd_start(char c)
     s_job.fail_status = DRV_OK;
     if (info->mag != NULL && (info->mag_op == MAG_HARD || info->mag_op == MAG_SOFT)) {
         info->mag->minmax_init();
-        app_turn_init(&s_job.u.mag.turn);
     }
+    app_calcheck_begin(&s_job.check, c);
     switch (c) {
     case 'k':
         inc_accel_offset_accumulate_init(&s_job.u.imu.acc);
         inc_gyro_offset_accumulate_init(&s_job.u.imu.gyr);
-        app_spread3_init(&s_job.u.imu.acc_spread);
-        app_spread3_init(&s_job.u.imu.gyr_spread);
         break;
     case 'n':
         inc_comp_filter_init(&s_job.u.az.cf);

@@ -22,7 +22,6 @@ static int32_t circ(double c, double r, double a, int use_sin)
 static double span_deg(double turns, double a0, double cx, double cy, double r, double rx)
 {
     app_turn_t t;
-    int32_t minx = INT32_MAX, maxx = INT32_MIN, miny = INT32_MAX, maxy = INT32_MIN;
     uint16_t k;
     app_turn_init(&t);
     for (k = 0u; k < 500u; k++) {
@@ -30,12 +29,8 @@ static double span_deg(double turns, double a0, double cx, double cy, double r, 
         const int32_t x = circ(cx, r * rx, a, 0);
         const int32_t y = circ(cy, r, a, 1);
         app_turn_add(&t, x, y);
-        minx = (x < minx) ? x : minx;
-        maxx = (x > maxx) ? x : maxx;
-        miny = (y < miny) ? y : miny;
-        maxy = (y > maxy) ? y : maxy;
     }
-    return (double)app_turn_span_bam16(&t, maxx + minx, maxy + miny) * 360.0 / 65536.0;
+    return (double)app_turn_span_bam16(&t) * 360.0 / 65536.0;
 }
 
 static void test_more_than_a_turn_is_covered(void)
@@ -47,7 +42,7 @@ static void test_more_than_a_turn_is_covered(void)
     {
         app_turn_t none;
         app_turn_init(&none);
-        TEST_ASSERT_EQUAL_UINT32(0u, app_calcheck_turn(&none, 0, 0).measured);
+        TEST_ASSERT_EQUAL_UINT32(0u, app_calcheck_turn(&none).measured);
     }
 }
 
@@ -79,17 +74,18 @@ static void test_the_verdict_refuses_under_one_turn_and_names_it(void)
     app_line_t l;
     uint16_t k;
     app_turn_init(&t);
-    /* a quarter turn, centre 0: the points at angles 0..90 deg */
+    /* a quarter turn about (0, 0): the points at angles 0..90 deg */
     for (k = 0u; k < 500u; k++) {
         const double a = 0.5 * PI_D * (double)k / 499.0;
         app_turn_add(&t, circ(0.0, 1000.0, a, 0), circ(0.0, 1000.0, a, 1));
     }
-    r = app_calcheck_turn(&t, 0, 0);
+    r = app_calcheck_turn(&t);
     TEST_ASSERT_FALSE(r.ok);
-    /* the last sample is at 90 deg: a quarter turn, to the atan2 bound */
-    TEST_ASSERT_INT_WITHIN(3, 16384, (int32_t)r.measured);
+    /* the arc from (1000, 0) to (0, 1000) about its own box centre (500, 500):
+     * from -45 to 135 deg, half a turn, to the atan2 bound */
+    TEST_ASSERT_INT_WITHIN(3, 32768, (int32_t)r.measured);
     app_calcheck_line(&l, 'a', &r);
-    TEST_ASSERT_EQUAL_STRING("ERR a: coverage 90.00 deg < 352.80 deg (one full turn); "
+    TEST_ASSERT_EQUAL_STRING("ERR a: coverage 180.00 deg < 352.80 deg (one full turn); "
                              "calibration kept", l.text);
 }
 
@@ -147,6 +143,43 @@ static void test_stillness_limits_are_inclusive_and_name_the_axis(void)
     TEST_ASSERT_NOT_NULL(strstr(l.text, "accel_x spread "));
 }
 
+static void test_the_batch_check_follows_the_letter_and_the_raw_sample(void)
+{
+    app_calcheck_batch_t b;
+    inc_raw_t raw;
+    uint16_t k;
+    (void)memset(&raw, 0, sizeof raw);
+    /* k: the gyro z of the raw sample moves by 100 counts: refused */
+    app_calcheck_begin(&b, 'k');
+    for (k = 0u; k < 10u; k++) {
+        raw.gyro_z = (int16_t)(k * 10u);
+        raw.mmc_x = (uint16_t)(k * 1000u); /* not looked at by k */
+        app_calcheck_raw(&b, &raw);
+    }
+    TEST_ASSERT_FALSE(app_calcheck_verdict(&b).ok);
+    TEST_ASSERT_EQUAL_UINT32(90u, app_calcheck_verdict(&b).measured);
+    /* a: the MMC x, y of the raw sample through 1.25 turns: ok; the BM not looked at */
+    app_calcheck_begin(&b, 'a');
+    for (k = 0u; k < 500u; k++) {
+        const double a = 2.5 * TM_PI * (double)k / 499.0;
+        raw.mmc_x = (uint16_t)(32768 + tm_round(200.0 * tm_cos(a)));
+        raw.mmc_y = (uint16_t)(30000 + tm_round(200.0 * tm_sin(a)));
+        raw.bm_x = 5;
+        app_calcheck_raw(&b, &raw);
+    }
+    TEST_ASSERT_TRUE(app_calcheck_verdict(&b).ok);
+    /* f on the same samples looks at the BM, which stood still: refused */
+    app_calcheck_begin(&b, 'f');
+    for (k = 0u; k < 500u; k++) {
+        app_calcheck_raw(&b, &raw);
+    }
+    TEST_ASSERT_FALSE(app_calcheck_verdict(&b).ok);
+    /* l: no check */
+    app_calcheck_begin(&b, 'l');
+    app_calcheck_raw(&b, &raw);
+    TEST_ASSERT_TRUE(app_calcheck_verdict(&b).ok);
+}
+
 static void test_thresholds_follow_the_noise_model(void)
 {
     /* generated/inc_checks.h: 10 sigma + 1 count, sigma = density * sqrt(50 Hz) * LSB:
@@ -164,6 +197,7 @@ int main(void)
     RUN_TEST(test_the_verdict_refuses_under_one_turn_and_names_it);
     RUN_TEST(test_spread_is_max_minus_min_of_the_worst_axis);
     RUN_TEST(test_stillness_limits_are_inclusive_and_name_the_axis);
+    RUN_TEST(test_the_batch_check_follows_the_letter_and_the_raw_sample);
     RUN_TEST(test_thresholds_follow_the_noise_model);
     return UNITY_END();
 }
