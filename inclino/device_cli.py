@@ -58,6 +58,9 @@ def _guard(fn: Callable[[argparse.Namespace], int]) -> Callable[[argparse.Namesp
             _err(str(e))
             _save_partial(e.reply, getattr(args, "out", None))
             return 2
+        except KeyboardInterrupt:  # during a batch (streams stop on their letter)
+            _err("interrupted; the device finishes its batch on its own")
+            return 130
 
     return run
 
