@@ -165,6 +165,8 @@ def _print_reply(reply: tc.Reply, rows_too: bool) -> None:
                 print("  " + ",".join(r))
             if len(reply.rows) > 5:
                 print(f"  ... ({len(reply.rows) - 5} more; --out FILE keeps them all)")
+    for t in reply.text:
+        print(t)
     for k, v in reply.results:
         print(f"{k}={v}")
 

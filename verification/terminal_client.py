@@ -39,6 +39,7 @@ BAUD = 115200  # USB CDC ignores it; a UART bridge would not
 STREAM_LETTERS = frozenset("ejmn")
 
 _BANNER_ERR = re.compile(r"^ERR [a-z0-9_]+=\S+$")  # "ERR mmc5633=DRV_ERR_BUS" in the banner
+_IDENT = re.compile(r"^[a-z_][a-z0-9_.]*$")  # a CSV header's column name
 
 
 class SerialLike(Protocol):
@@ -104,6 +105,7 @@ class Reply:
     header: list[str] | None = None
     rows: list[list[str]] = field(default_factory=list)
     results: list[tuple[str, str]] = field(default_factory=list)
+    text: list[str] = field(default_factory=list)  # lines of text without a header (`?`)
     dropped_lines: int | None = None
     errors: list[str] = field(default_factory=list)  # ERR messages (without "ERR ")
     notices: list[str] = field(default_factory=list)  # INFO / WARN lines
@@ -148,7 +150,7 @@ class Reply:
         return {
             "command": self.letter, "name": self.name, "begin": self.attrs,
             "header": self.header, "rows": self.rows,
-            "results": [{"key": k, "value": v} for k, v in self.results],
+            "results": [{"key": k, "value": v} for k, v in self.results], "text": self.text,
             "dropped_lines": self.dropped_lines, "errors": self.errors,
             "notices": self.notices, "complete": self.complete, "stopped": self.stopped,
         }
@@ -162,6 +164,8 @@ class Reply:
             return path
         if self.header is not None:
             text = "\n".join([",".join(self.header), *(",".join(r) for r in self.rows)])
+        elif self.text:
+            text = "\n".join(self.text)
         else:
             text = "\n".join(["key,value", *(f"{k},{v}" for k, v in self.results)])
         path.write_text(text + "\n")
@@ -395,15 +399,20 @@ class TerminalClient:
             reply.errors.append(ln[4:])
         elif ln.startswith(("INFO ", "WARN ")):
             reply.notices.append(ln)
-        elif reply.header is None and not reply.rows and not reply.results and "," in ln \
-                and not ln[:1].isdigit() and "=" not in ln:
+        elif reply.header is None and not reply.rows and not reply.results and not reply.text \
+                and all(_IDENT.match(f) for f in ln.split(",")) and "," in ln:
             reply.header = ln.split(",")
-        elif reply.header is not None and ln[:1].isdigit() and "," in ln:
+        elif reply.header is not None and "," in ln:
             row = ln.split(",")
-            if len(row) != len(reply.header):
-                garbage.append(f"row {ln!r} has {len(row)} fields, header has {len(reply.header)}")
+            n = len(reply.header)
+            if len(row) > n and not ln[:1].isdigit():  # a text last column (commas in it)
+                row = [*row[: n - 1], ",".join(row[n - 1:])]
+            if len(row) != n:
+                garbage.append(f"row {ln!r} has {len(row)} fields, header has {n}")
             else:
                 reply.rows.append(row)
+        elif reply.header is None and "," in ln:
+            reply.text.append(ln)  # lines of text, e.g. `?`: letter,name,purpose
         elif "=" in ln and "," not in ln:
             k, v = ln.split("=", 1)
             if k == "dropped_lines":

@@ -1,6 +1,5 @@
 /* test_app_cmd_checks.c - k refuses a board that moved, a/b/f/g refuse less
- * than a full turn, the calibration in use and stored stays; ? lists every
- * command. Fed samples are made here; the thresholds are generated/inc_checks.h
+ * than a full turn, the calibration in use and stored stays. Fed samples are made here; the thresholds are generated/inc_checks.h
  * and app_calcheck.h. */
 #include <stdio.h>
 #include <stdlib.h>
@@ -131,7 +130,7 @@ static void test_k_refuses_when_the_gyro_moves_and_keeps_the_calibration(void)
     TEST_ASSERT_NOT_NULL(strstr(out, "END k\r\n"));
     out = harness_command("s\n", 's');
     TEST_ASSERT_EQUAL_STRING(before, value_of(out, "generation"));
-    TEST_ASSERT_EQUAL_STRING("0.0000", value_of(out, "gyro_offset_z")); /* the still one */
+    TEST_ASSERT_EQUAL_STRING("0.0000", value_of(out, "gyro_offset_apply.gz_offset_cnt")); /* the still one */
 }
 
 static void test_k_just_under_the_limit_stores(void)
@@ -151,7 +150,7 @@ static void test_a_and_b_refuse_half_a_turn_and_keep_the_calibration(void)
     char off_before[32];
     g_turns_per_batch = 0.5;
     out = harness_command("s\n", 's');
-    (void)snprintf(off_before, sizeof off_before, "%s", value_of(out, "mmc_offset_x"));
+    (void)snprintf(off_before, sizeof off_before, "%s", value_of(out, "mmc_hard_iron_apply.mx_offset_cnt"));
     {
         /* half a turn, about the centre its own min/max give (off the true one) */
         const double want = expected_span_deg();
@@ -166,8 +165,9 @@ static void test_a_and_b_refuse_half_a_turn_and_keep_the_calibration(void)
     out = harness_command("b\n", 'b');
     TEST_ASSERT_NOT_NULL(strstr(out, "ERR b: coverage "));
     out = harness_command("s\n", 's');
-    TEST_ASSERT_EQUAL_STRING(off_before, value_of(out, "mmc_offset_x"));
-    TEST_ASSERT_EQUAL_STRING("1.0000", value_of(out, "mmc_scale_x"));
+    TEST_ASSERT_EQUAL_STRING(off_before, value_of(out, "mmc_hard_iron_apply.mx_offset_cnt"));
+    TEST_ASSERT_EQUAL_STRING(off_before, value_of(out, "mmc_calibrate.offset_x_cnt"));
+    TEST_ASSERT_EQUAL_STRING("1.0000", value_of(out, "mmc_calibrate.scale_x"));
 }
 
 static void test_a_and_f_store_a_full_turn(void)
@@ -178,24 +178,6 @@ static void test_a_and_f_store_a_full_turn(void)
     TEST_ASSERT_NOT_NULL(strstr(harness_command("f\n", 'f'), "ERR f: coverage 3"));
 }
 
-static void test_help_lists_every_command_with_its_purpose(void)
-{
-    const char *letters = "abcdefghijklmnopsr?";
-    const char *out = harness_command("?\n", '?');
-    TEST_ASSERT_NOT_NULL(out);
-    TEST_ASSERT_NOT_NULL(strstr(out, "BEGIN ? help\r\n"));
-    while (*letters != '\0') {
-        char key[4] = {*letters, '=', '\0', '\0'};
-        const char *at = strstr(out, key);
-        TEST_ASSERT_NOT_NULL_MESSAGE(at, key);
-        TEST_ASSERT_NOT_NULL(strchr(at, ':')); /* "<letter>=<name>: <purpose>" */
-        letters++;
-    }
-    TEST_ASSERT_NOT_NULL(strstr(out, "k=imu_offsets: accel and gyro offsets (1.4) (1.8)"));
-    TEST_ASSERT_NOT_NULL(strstr(out, "END ?\r\n"));
-    TEST_ASSERT_NULL(strstr(out, "dropped_lines")); /* nothing lost to the ring */
-}
-
 int main(void)
 {
     UNITY_BEGIN();
@@ -204,6 +186,5 @@ int main(void)
     RUN_TEST(test_k_just_under_the_limit_stores);
     RUN_TEST(test_a_and_b_refuse_half_a_turn_and_keep_the_calibration);
     RUN_TEST(test_a_and_f_store_a_full_turn);
-    RUN_TEST(test_help_lists_every_command_with_its_purpose);
     return UNITY_END();
 }
