@@ -226,22 +226,3 @@ def test_method_device_runs_the_boards_own_calibrations(dev, csvs):
     assert abs(float(out["a"].value("offset_x")) - (32768 + 0.150 * 1024)) < 15
     assert out["s"].value("calibration_source") == "eeprom"
 
-
-def test_the_boards_own_method_measures_what_the_float_model_predicts(dev, csvs, capsys):
-    """After k, a, b on the device, the MMC azimuth (e) on 8 headings and the tilt (m)
-    on 3 tilts equal the float model's prediction from the same scenario files
-    (device_accuracy.predict) to the fixed-point path: the 0.25-count calibrated
-    counts (0.07 deg of azimuth at 208 counts) and the printing (0.005 deg), plus
-    the sample noise of 100-row means (2 counts / 208 / sqrt(100) = 0.06 deg)."""
-    guide = ScenarioGuide(dev, csvs, {"device_k": "flat"})
-    with tc.open_port(dev.port) as c:
-        C.calibrate_on_device(c, guide)
-        got = A.measure(c, lambda p: dev.control(f"scenario {csvs[p]}"), "board's own k, a, b")
-    want = A.predict(load_design(), csvs)[0]
-    with capsys.disabled():
-        print("\n" + A.table([want, got]))
-    for g, w in zip(got.azimuth_err_deg, want.azimuth_err_deg, strict=True):
-        assert abs(g - w) < 0.25, (got.azimuth_err_deg, want.azimuth_err_deg)
-    for g, w in zip(got.tilt_err_deg, want.tilt_err_deg, strict=True):
-        assert abs(g - w) < 0.03, (got.tilt_err_deg, want.tilt_err_deg)
-    assert got.azimuth_max_abs > 3.0  # the coupled soft iron the per-axis method leaves

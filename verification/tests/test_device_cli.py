@@ -71,7 +71,7 @@ def test_run_writes_json_and_csv(vdev, tmp_path, capsys):
     j = json.loads((tmp_path / "s.json").read_text())
     assert j["complete"] and j["name"] == "calibration_print"
     keys = [r["key"] for r in j["results"]]
-    assert "mmc_offset_x" in keys and "generation" in keys
+    assert "mmc_calibrate_matrix.c_x_cnt" in keys and "generation" in keys
     assert inclino("device", "run", "k", "--port", vdev.port, "--out", str(tmp_path / "k.csv"),
                    "--quiet") == 0
     lines = (tmp_path / "k.csv").read_text().splitlines()
@@ -88,8 +88,15 @@ def test_run_stream_stops_after_the_samples_asked(vdev, tmp_path, capsys):
 
 
 def test_run_err_is_exit_1_with_the_device_message(vdev, capsys):
-    assert inclino("device", "run", "x", "--port", vdev.port) == 1
-    assert "unknown command 'x'" in capsys.readouterr().err
+    assert inclino("device", "run", "q", "--port", vdev.port) == 1
+    assert "unknown command 'q'" in capsys.readouterr().err
+
+
+def test_run_help_lists_every_command(vdev, capsys):
+    assert inclino("device", "run", "?", "--port", vdev.port) == 0
+    out = capsys.readouterr().out
+    for letter in "abcdefghijklmnopsrwtx?":
+        assert any(ln.startswith(f"{letter},") for ln in out.splitlines()), letter
 
 
 def test_wrong_port_is_exit_2_naming_it(tmp_path, capsys):

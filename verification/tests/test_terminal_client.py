@@ -262,8 +262,8 @@ def test_virtual_device_banner_probe_command_and_vanishing(vdev):
     assert r.dropped_lines == 0
     r = c.command("m", stop_after_rows=20)
     assert r.complete and r.stopped and int(r.value("samples")) >= 20
-    with pytest.raises(tc.DeviceError, match="unknown command 'x'"):
-        c.command("x")
+    with pytest.raises(tc.DeviceError, match="unknown command 'q'"):
+        c.command("q")
     # killed in the middle of a batch: PortGone (or silence), with the rows so far
     rows_seen: list[int] = []
 
