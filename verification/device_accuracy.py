@@ -78,10 +78,10 @@ def measure(client: TerminalClient, set_pose: Callable[[str], None], method: str
 
 
 def table(results: list[Accuracy]) -> str:
-    lines = [f"{'method':<28} {'azimuth |err| mean':>18} {'max':>7} {'tilt |err| mean':>16} "
+    lines = [f"{'method':<30} {'azimuth |err| mean':>18} {'max':>7} {'tilt |err| mean':>16} "
              f"{'max':>7}"]
     for r in results:
-        lines.append(f"{r.method:<28} {r.azimuth_mean_abs:>16.2f} d {r.azimuth_max_abs:>5.2f} d "
+        lines.append(f"{r.method:<30} {r.azimuth_mean_abs:>16.2f} d {r.azimuth_max_abs:>5.2f} d "
                      f"{r.tilt_mean_abs:>14.3f} d {r.tilt_max_abs:>5.3f} d")
     return "\n".join(lines)
 

@@ -302,9 +302,10 @@ class TerminalClient:
         stop_after_rows: int | None = None,
         stop_after_s: float | None = None,
         raise_on_err: bool = True,
-        extra_lines: Iterable[str] = (),
+        extra_lines: Iterable[str | bytes] = (),
+        send: bool = True,
     ) -> Reply:
-        """Send ``letter`` (and ``extra_lines`` after it), read the reply to END.
+        """Send ``letter`` (and ``extra_lines`` once its BEGIN came), read the reply to END.
 
         Streams stop when ``stop_after_rows`` rows or ``stop_after_s`` seconds
         have come, when ``on_line`` returns True, or on Ctrl-C: the stop letter
@@ -317,9 +318,11 @@ class TerminalClient:
         reply = Reply(letter=letter)
         reply.notices.extend(self.pending_notices)
         self.pending_notices = []
-        self.send_line(letter)
-        for extra in extra_lines:
-            self.send_line(extra)
+        if send:  # (False: the caller sent the letter, read its reply)
+            self.send_line(letter)
+        # lines for the command itself (w's key=value block) go after its BEGIN:
+        # before it, the firmware still reads lines as commands
+        pending: list[str | bytes] = list(extra_lines)
         t0 = time.monotonic()
         stop_sent = False
         garbage: list[str] = []
@@ -350,6 +353,13 @@ class TerminalClient:
                 done = self._take(reply, ln, garbage)
                 if done:
                     break
+                if pending and reply.name:
+                    for extra in pending:
+                        if isinstance(extra, bytes):
+                            self.write_bytes(extra)  # as they are (tests: bad bytes)
+                        else:
+                            self.send_line(extra)
+                    pending = []
                 if on_line is not None and on_line(reply, ln):
                     stop()
                 if stop_after_rows is not None and len(reply.rows) >= stop_after_rows:
