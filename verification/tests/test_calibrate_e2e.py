@@ -155,7 +155,8 @@ def test_host_fit_against_the_boards_own_method(csvs, tmp_path, capsys):
     0.25-count calibrated counts, 0.07 deg at 208 counts; 100-row means keep 0.06 deg
     of noise; the fit's own samples differ, below). The board's own method is
     measured as the firmware runs it: the design's path (design.toml
-    [calibration]: ellipse, six_position) reads the matrix and six-position groups, which a, b, f, g, k do not write (their
+    [calibration]: ellipse, six_position) reads the matrix and six-position groups,
+    which a, b, f, g, k do not write (their
     results go to the per-axis groups, `not_on_design_path`), so the compass and
     the tilt keep the generated defaults. Its float prediction on the per-axis path
     is the fair figure for that method; the host fit beats both, the prediction by
