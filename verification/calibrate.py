@@ -26,7 +26,6 @@ command line asks on the terminal; the tests move the virtual device.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Protocol
@@ -270,7 +269,7 @@ def plot(turns: dict[str, MagTurn], faces: list[Face], values: dict[str, float],
         ax.plot(np.linalg.norm(raw, axis=1) / lsb, ".", ms=1, color="C0")
         ax.plot(np.linalg.norm((raw - off) * sc, axis=1) / lsb, ".", ms=1, color="C1")
     ax.axhline(1.0, color="k", lw=0.5)
-    ax.set_title("accelerometer |a| on the six faces (raw C0, calibrated C1)")
+    ax.set_title("accelerometer |a|, six faces: raw (blue), calibrated (orange)", fontsize=9)
     ax.set_ylabel("|a| [g]")
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -318,5 +317,3 @@ def calibrate_on_device(client: TerminalClient, guide: Guide,
     out["s"] = client.command("s")
     return out
 
-
-SayFn = Callable[[str], None]
