@@ -307,6 +307,7 @@ def raw_data(design: Design) -> list[dict[str, Any]]:
     src = raw_sources(design)
     names = [f"raw.{part}_{a}" for part in SENSOR_BITS for a in "xyz"]
     return [{"name": n[4:], "ctype": src[n].ctype, "lo": src[n].lo, "hi": src[n].hi,
+             "sensor": SENSOR_BITS[n[4:].split("_", 1)[0]],
              "lo_lit": c_literal(src[n].lo, src[n].ctype),
              "hi_lit": c_literal(src[n].hi, src[n].ctype)} for n in names]
 

@@ -389,6 +389,21 @@ const char *const INC_RAW_NAMES[INC_RAW_COUNT] = {
     "bm_z",
 };
 
+const uint8_t INC_RAW_SENSOR[INC_RAW_COUNT] = {
+    1u, /* accel_x */
+    1u, /* accel_y */
+    1u, /* accel_z */
+    1u, /* gyro_x */
+    1u, /* gyro_y */
+    1u, /* gyro_z */
+    2u, /* mmc_x */
+    2u, /* mmc_y */
+    2u, /* mmc_z */
+    4u, /* bm_x */
+    4u, /* bm_y */
+    4u, /* bm_z */
+};
+
 void inc_chain_init(uint8_t id, inc_chain_state_any_t *s)
 {
     switch (id) {

@@ -126,6 +126,8 @@ extern const inc_chain_t *const INC_CHAINS[INC_CHAIN_COUNT];
 extern const inc_param_t INC_PARAMS[INC_PARAM_COUNT];
 extern const inc_param_group_t INC_PARAM_GROUPS[INC_PARAM_GROUP_COUNT];
 extern const char *const INC_RAW_NAMES[INC_RAW_COUNT];
+/* the part (INC_SENSOR_*) each raw channel comes from */
+extern const uint8_t INC_RAW_SENSOR[INC_RAW_COUNT];
 
 /* Chain `id` (INC_CHAIN_ID_*) on the member of the unions that is its own; an
  * unknown id does nothing. */

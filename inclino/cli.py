@@ -216,7 +216,8 @@ def cmd_verify(args: argparse.Namespace) -> int:
         names = list_scenarios()
     l3 = {"auto": None, "yes": True, "no": False}[args.l3]
     with tempfile.TemporaryDirectory(prefix="inclino-verify-") as tmp:
-        rows = verify(d, names, Path(args.build_dir or tmp), l3=l3, progress=say)
+        rows = verify(d, names, Path(args.build_dir or tmp), l3=l3, progress=say,
+                      l5=args.firmware == "yes")
     print(format_table(rows))
     if args.json:
         write_json(rows, Path(args.json))
@@ -373,7 +374,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--check", action="store_true", help="do not write: fail with a diff if the folder differs"
     )
     sp.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
-    sp = add("verify", cmd_verify, "back-to-back run of every scenario at L0, L1, L2 and L3")
+    sp = add("verify", cmd_verify,
+             "back-to-back run of every scenario at L0, L1, L2, L3 and the firmware (L5)")
     sp.add_argument("--scenario", action="append", metavar="NAME",
                     help="a scenario (repeatable; default: all)")
     sp.add_argument("--short", action="store_true",
@@ -381,6 +383,8 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--json", metavar="FILE", help="also write the rows as JSON")
     sp.add_argument("--l3", choices=("auto", "yes", "no"), default="auto",
                     help="run L3 in simavr: when installed (auto), required, or not")
+    sp.add_argument("--firmware", choices=("yes", "no"), default="yes",
+                    help="run L5, the firmware on the virtual device (default yes)")
     sp.add_argument("--build-dir", metavar="DIR", help="keep the builds here")
     sp.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     sp = add("accuracy", cmd_accuracy,

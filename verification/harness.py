@@ -6,6 +6,9 @@ installed, L3 (the generated C built for the ATmega1284P, int = 16 bits, run in
 simavr). The criteria, per output of every instance:
 
 * L1 = L2 and L2 = L3, bit for bit, sample by sample;
+* L2 = L5: the firmware application on the virtual device (verification/
+  firmware_level.py) prints, for every command that runs a generated chain, the
+  values of that chain at L2 on the same raw counts and parameters, bit for bit;
 * |L0 - L2| <= the bound manifest.json states, where L0 is the CasADi block
   evaluated on L2's own inputs (its quantisation error alone).
 
@@ -23,11 +26,12 @@ from pathlib import Path
 import numpy as np
 from inclino.codegen.clib import CBlock, build_library
 from inclino.codegen.generate import Export, export, write
+from inclino.codegen.ir import BlockIR
 from inclino.codegen.twin import Twin
 from inclino.models.design import Design
-from inclino.models.plant.scenario import list_scenarios, load_scenario, run_plant
+from inclino.models.plant.scenario import PlantRun, list_scenarios, load_scenario, run_plant
 
-from .levels import ChainRun, float_model_errors, run_chain
+from .levels import ChainRun, StepFn, float_model_errors, run_chain
 
 #: scenarios short enough for every `make test`
 SHORT_SAMPLES = 2500
@@ -44,6 +48,7 @@ class Row:
     max_error: float  # worst over outputs of |L0 - L2| / bound (1.0 = at the bound)
     worst_output: str
     failures: list[str] = field(default_factory=list)
+    l2_l5: bool | None = None  # the firmware's printed values = the chain at L2
 
     @property
     def ok(self) -> bool:
@@ -78,6 +83,26 @@ def short_scenarios(design: Design) -> list[str]:
     return out
 
 
+def firmware_rows(design: Design, sc: str, plant: PlantRun, exp: Export, gen: Path,
+                  c_blocks: dict[str, CBlock], say: Callable[[str], None]) -> list[Row]:
+    """Level L5: every chain command on the virtual device against the chain at L2."""
+    from .cosim import calibration
+    from .firmware_level import load_manifest, run_firmware_level
+
+    def step_for(ir: BlockIR) -> StepFn:
+        return c_blocks[ir.instance].step
+
+    def initial_for(ir: BlockIR) -> dict[str, int]:
+        return c_blocks[ir.instance].initial_state()
+
+    cal = calibration(design, exp.irs, plant, step_for)
+    flat = {f"{i}.{p}": v for i, ps in cal.items() for p, v in ps.items()}
+    checks = run_firmware_level(design, sc, plant, load_manifest(gen), exp.irs, step_for,
+                                initial_for, flat, progress=say)
+    return [Row(sc, f"firmware {c.command}: {c.chain}", "app", c.samples, None, None, 0.0, "",
+                c.failures, l2_l5=c.ok) for c in checks]
+
+
 def verify(
     design: Design,
     scenarios: Iterable[str],
@@ -85,8 +110,10 @@ def verify(
     exp: Export | None = None,
     l3: bool | None = None,
     progress: Callable[[str], None] | None = None,
+    l5: bool = True,
 ) -> list[Row]:
-    """Run and compare; ``l3`` None means: when the tools are installed."""
+    """Run and compare; ``l3`` None means: when the tools are installed; ``l5``: run
+    the firmware level (the virtual device) too."""
     say = progress or (lambda _m: None)
     exp = exp or export(design)
     gen = build_dir / "generated"
@@ -143,6 +170,8 @@ def verify(
                         )
                 rows.append(Row(sc, name, run.ir.block, int(run.samples.size), l1l2, l2l3,
                                 worst, worst_out, fails))
+            if l5:
+                rows += firmware_rows(design, sc, plant, exp, gen, c_blocks, say)
     finally:
         if l3_ctx is not None:
             l3_ctx.close()
@@ -154,14 +183,15 @@ def _mark(v: bool | None) -> str:
 
 
 def format_table(rows: list[Row]) -> str:
-    head = (f"{'scenario':<16} {'instance':<24} {'samples':>7} {'L1=L2':>5} {'L2=L3':>5} "
-            f"{'max|L0-L2|/bound':>16}  {'output':<14} result")
+    head = (f"{'scenario':<16} {'instance / firmware command':<32} {'samples':>7} "
+            f"{'L1=L2':>5} {'L2=L3':>5} {'L2=L5':>5} {'max|L0-L2|/bound':>16}  "
+            f"{'output':<14} result")
     lines = [head, "-" * len(head)]
     for r in rows:
         lines.append(
-            f"{r.scenario:<16} {r.instance:<24} {r.samples:7d} {_mark(r.l1_l2):>5} "
-            f"{_mark(r.l2_l3):>5} {r.max_error:16.3f}  {r.worst_output:<14} "
-            f"{'pass' if r.ok else 'FAIL'}"
+            f"{r.scenario:<16} {r.instance:<32} {r.samples:7d} {_mark(r.l1_l2):>5} "
+            f"{_mark(r.l2_l3):>5} {_mark(r.l2_l5):>5} {r.max_error:16.3f}  "
+            f"{r.worst_output:<14} {'pass' if r.ok else 'FAIL'}"
         )
     n_fail = sum(not r.ok for r in rows)
     lines.append(f"{len(rows)} rows, {n_fail} failing")

@@ -300,6 +300,10 @@ static void store_finish(void)
 {
     const drv_status_t st = app_calstore_save_finish();
     s_job.storing = false;
+    if (s_job.info->kind == K_ERASE) {
+        res_str("calibration_rewritten", (st == DRV_OK) ? "yes" : drv_status_name(st));
+        return;
+    }
     if (st == DRV_OK) {
         s_source = APP_CAL_SRC_EEPROM;
         res_str("stored", "yes");
@@ -311,6 +315,14 @@ static void store_finish(void)
 
 /* --- chains (a..n) ------------------------------------------------------------ */
 
+/* The raw channel k read by chain c (its part is one of c->sensors)? */
+static bool reads_channel(const inc_chain_t *c, uint8_t k)
+{
+    return (c->sensors & INC_RAW_SENSOR[k]) != 0u;
+}
+
+/* "i,<outputs>"; exact output adds the raw counts the chain read ("raw_<channel>"):
+ * each row is then the chain's inputs and outputs, bit for bit. */
 static void chain_header(const inc_chain_t *c)
 {
     app_line_t l;
@@ -320,6 +332,12 @@ static void chain_header(const inc_chain_t *c)
     for (k = 0u; k < c->n_outputs; k++) {
         app_line_char(&l, ',');
         app_line_str(&l, c->outputs[k].name);
+    }
+    for (k = 0u; s_exact && k < INC_RAW_COUNT; k++) {
+        if (reads_channel(c, k)) {
+            app_line_str(&l, ",raw_");
+            app_line_str(&l, INC_RAW_NAMES[k]);
+        }
     }
     (void)app_out_line(&l);
 }
@@ -341,6 +359,12 @@ static void chain_sample(const inc_chain_t *c)
     for (k = 0u; k < c->n_outputs; k++) {
         app_line_char(&l, ',');
         app_line_field(&l, &s_job.out, &c->outputs[k], s_exact);
+    }
+    for (k = 0u; s_exact && k < INC_RAW_COUNT; k++) {
+        if (reads_channel(c, k)) {
+            app_line_char(&l, ',');
+            app_line_i32(&l, inc_raw_get(&s_job.raw, k));
+        }
     }
     (void)app_out_line(&l);
 }
@@ -771,8 +795,13 @@ static void erase_finish(void)
     res_str("erase", (st == DRV_OK) ? "ok" : drv_status_name(st));
     res_u32("erased_pages", s_job.u.erase.step / APP_CMD_ERASE_STEPS_PER_PAGE);
     if (st == DRV_OK && s_source == APP_CAL_SRC_EEPROM) {
-        const drv_status_t cst = app_calstore_save(s_cal);
-        res_str("calibration_rewritten", (cst == DRV_OK) ? "yes" : drv_status_name(cst));
+        /* written now, read back in the next pass (store_finish) */
+        const drv_status_t cst = app_calstore_save_start(s_cal);
+        if (cst == DRV_OK) {
+            s_job.storing = true;
+        } else {
+            res_str("calibration_rewritten", drv_status_name(cst));
+        }
     } else {
         res_str("calibration_rewritten", "no");
         if (st == DRV_OK) {

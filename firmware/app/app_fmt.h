@@ -15,7 +15,7 @@
 #include <stdbool.h>
 #include <stdint.h>
 
-#define APP_LINE_MAX 120u /* the widest row (`l`, extremes) is 99 */
+#define APP_LINE_MAX 200u /* the widest line: the header of `l` in exact output (raw columns), 160 */
 
 typedef struct {
     char text[APP_LINE_MAX + 1u]; /* always NUL-terminated */

@@ -211,6 +211,54 @@ def table(lines: list[str]) -> dict[str, np.ndarray]:
     return {h: data[:, i] for i, h in enumerate(head)}
 
 
+def _manifest_params() -> dict[str, dict]:
+    import json
+
+    man = json.loads((REPO / "generated" / "manifest.json").read_text())
+    return {p["key"]: p for p in man["chains"]["params"]}
+
+
+def write_params(dev: Device, values: dict[str, float]) -> list[str]:
+    """`w`: each parameter (in its unit) as the raw integer of its format, then the
+    CRC-16/CCITT-FALSE of the lines (firmware/app/README.md, command w)."""
+    from inclino.verification.terminal_client import crc16_ccitt_false
+
+    fmt = _manifest_params()
+    lines = [f"{k}={round(v * 2 ** fmt[k]['frac'])}" for k, v in values.items()]
+    crc = crc16_ccitt_false("".join(ln + "\n" for ln in lines).encode())
+    dev.tty.write(("w\n" + "".join(ln + "\n" for ln in lines) + f"crc={crc:04X}\n").encode())
+    out: list[str] = []
+    deadline = time.monotonic() + 60.0
+    while time.monotonic() < deadline:
+        ln = dev.line()
+        if not out and not ln.startswith("BEGIN w"):
+            continue
+        out.append(ln)
+        if ln == "END w":
+            return out
+    raise AssertionError("w: no END within 60 s")
+
+
+def path_like_device(k: dict[str, float], a: dict[str, float], b: dict[str, float],
+                     f: dict[str, float], g: dict[str, float]) -> dict[str, float]:
+    """The design's host-fit path (six positions, ellipse: models/fits.py) set to
+    what the device's own k, a, b, f, g found: offsets and centres from (1.4)
+    (1.11), unit accelerometer scales, W = diag(scale_x, scale_y, 1) (1.22). Then
+    e, n and m measure the device's own method on whichever path design.toml
+    selects."""
+    vals: dict[str, float] = {}
+    for ax in "xyz":
+        vals[f"accel_calibrate.offset_{ax}_cnt"] = k[f"accel_offset_{ax}"]
+        vals[f"accel_calibrate.scale_{ax}"] = 1.0
+    for part, hi, si in (("mmc", a, b), ("bm", f, g)):
+        for i, ax in enumerate("xyz"):
+            vals[f"{part}_calibrate_matrix.c_{ax}_cnt"] = hi[f"offset_{ax}"]
+            for j in range(3):
+                w = (si[f"scale_{ax}"] if ax in "xy" else 1.0) if i == j else 0.0
+                vals[f"{part}_calibrate_matrix.w_{i}{j}"] = w
+    return vals
+
+
 @pytest.fixture(scope="module")
 def session(device: Path, scenarios: dict[str, Path], tmp_path_factory: pytest.TempPathFactory):
     """One device run through k, l, a, b, e, n, m, then a power cycle."""
@@ -227,6 +275,8 @@ def session(device: Path, scenarios: dict[str, Path], tmp_path_factory: pytest.T
         out["b"] = dev.command("b")
         out["f"] = dev.command("f")
         out["g"] = dev.command("g")
+        out["w"] = write_params(dev, path_like_device(
+            *(results(out[c]) for c in "kabfg")))  # type: ignore[arg-type]
         dev.control(f"scenario {scenarios['az']}")
         out["e"] = dev.command("e", stop_after=300)
         out["n"] = dev.command("n", stop_after=300)
@@ -301,15 +351,17 @@ def test_l_calibrated_values_are_raw_minus_offsets_and_read_1_g(session):
     t = table(session["l"])
     assert len(t["i"]) == 500
     for ax in "xyz":
-        accel_err = t[f"a{ax}_cal"] - (t[f"a{ax}_raw"] - k[f"accel_offset_{ax}"])
+        # the accelerometer of l is the design's path, before w: at its defaults
+        accel_err = t[f"a{ax}_cal"] - t[f"a{ax}_raw"]
         gyro_err = t[f"g{ax}_cal"] - (t[f"g{ax}_raw"] - k[f"gyro_offset_{ax}"])
         assert np.all(np.abs(accel_err) <= 0.5 + 1e-9), ax
         assert np.all(np.abs(gyro_err) <= 1e-3 + 1e-9), ax
     want = {"x": 0.0, "y": 0.0, "z": d.accel.lsb_per_g}
     for ax in "xyz":
-        assert abs(np.mean(t[f"a{ax}_cal"]) - want[ax]) <= 2.5, ax
+        offset = k[f"accel_offset_{ax}"]
+        assert abs(np.mean(t[f"a{ax}_cal"]) - offset - want[ax]) <= 2.5, ax
         assert abs(np.mean(t[f"g{ax}_cal"])) <= 0.5, ax
-    assert results(session["l"])["accel_offset_z"] == k["accel_offset_z"]
+    assert results(session["l"])["gyro_offset_apply.gz_offset_cnt"] == k["gyro_offset_z"]
 
 
 def _field_counts() -> tuple[float, float, float]:
@@ -348,10 +400,10 @@ def test_b_soft_iron_scales_follow_the_scenario_soft_iron(session):
     stretched by the noise at its extremes, 0 .. 3 sigma = 0 .. 6 counts of
     about 208: tolerance 0.015."""
     r = results(session["b"])
-    avg = (r["delta_x"] + r["delta_y"]) / 2
+    delta = {ax: (r[f"max_{ax}"] - r[f"min_{ax}"]) / 2 for ax in "xy"}  # (1.19)
+    avg = (delta["x"] + delta["y"]) / 2
     for ax in "xy":
-        assert r[f"delta_{ax}"] == pytest.approx((r[f"max_{ax}"] - r[f"min_{ax}"]) / 2, abs=0.05)
-        assert r[f"scale_{ax}"] == pytest.approx(avg / r[f"delta_{ax}"], abs=2e-4)
+        assert r[f"scale_{ax}"] == pytest.approx(avg / delta[ax], abs=2e-4)
     mean_diag = (MMC_SOFT_DIAG[0] + MMC_SOFT_DIAG[1]) / 2
     assert abs(r["scale_x"] - mean_diag / MMC_SOFT_DIAG[0]) <= 0.015
     assert abs(r["scale_y"] - mean_diag / MMC_SOFT_DIAG[1]) <= 0.015
@@ -440,18 +492,23 @@ def test_the_stored_calibration_survives_a_power_cycle(session):
     before, again = results(session["s_before"]), results(session["s_after"])
     k, a, b, fr, g = (results(session[c]) for c in "kabfg")
     for ax in "xyz":
-        assert again[f"accel_offset_{ax}"] == pytest.approx(k[f"accel_offset_{ax}"], abs=1e-4)
-        assert again[f"gyro_offset_{ax}"] == pytest.approx(k[f"gyro_offset_{ax}"], abs=1e-4)
-        assert again[f"mmc_offset_{ax}"] == pytest.approx(a[f"offset_{ax}"], abs=1e-2)
-        assert again[f"bm_offset_{ax}"] == pytest.approx(fr[f"offset_{ax}"], abs=1e-2)
+        assert again[f"accel_offset_apply.a{ax}_offset_cnt"] == pytest.approx(
+            k[f"accel_offset_{ax}"], abs=1e-4)
+        assert again[f"gyro_offset_apply.g{ax}_offset_cnt"] == pytest.approx(
+            k[f"gyro_offset_{ax}"], abs=1e-4)
+        assert again[f"mmc_calibrate.offset_{ax}_cnt"] == pytest.approx(a[f"offset_{ax}"],
+                                                                        abs=1e-2)
+        assert again[f"bm_calibrate.offset_{ax}_cnt"] == pytest.approx(fr[f"offset_{ax}"],
+                                                                       abs=1e-2)
     for ax in "xy":
-        assert again[f"mmc_scale_{ax}"] == pytest.approx(b[f"scale_{ax}"], abs=1e-4)
-        assert again[f"bm_scale_{ax}"] == pytest.approx(g[f"scale_{ax}"], abs=1e-4)
+        assert again[f"mmc_calibrate.scale_{ax}"] == pytest.approx(b[f"scale_{ax}"], abs=1e-4)
+        assert again[f"bm_calibrate.scale_{ax}"] == pytest.approx(g[f"scale_{ax}"], abs=1e-4)
+    assert "stored=yes" in session["w"]
     assert {key: before[key] for key in before if key != "generation"} == {
         key: again[key] for key in again if key != "generation"
     }
     # and the calibration in use after the restart is the stored one
-    assert results(session["l_after"])["gyro_offset_z"] == k["gyro_offset_z"]
+    assert results(session["l_after"])["gyro_offset_apply.gz_offset_cnt"] == k["gyro_offset_z"]
 
 
 def test_bad_control_input_is_named(device, scenarios, tmp_path):
@@ -621,8 +678,10 @@ def test_p_erases_step_by_step_within_a_sample_period(device, scenarios, tmp_pat
         assert any(ln.startswith("INFO calibration loaded from eeprom") for ln in banner), banner
         again, kr = results(dev.command("s")), results(k)
         for ax in "xyz":
-            assert again[f"accel_offset_{ax}"] == pytest.approx(kr[f"accel_offset_{ax}"], abs=1e-4)
-            assert again[f"gyro_offset_{ax}"] == pytest.approx(kr[f"gyro_offset_{ax}"], abs=1e-4)
+            assert again[f"accel_offset_apply.a{ax}_offset_cnt"] == pytest.approx(
+                kr[f"accel_offset_{ax}"], abs=1e-4)
+            assert again[f"gyro_offset_apply.g{ax}_offset_cnt"] == pytest.approx(
+                kr[f"gyro_offset_{ax}"], abs=1e-4)
         o = results(dev.command("o"))
         assert o["records"] == 0 and o["slots_used"] == 0, o
     finally:

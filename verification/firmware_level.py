@@ -1,0 +1,177 @@
+"""Level L5: the firmware application itself, fed each scenario's raw streams.
+
+The virtual device (build/firmware/inclino-device: the application, the drivers
+and the host HAL with its simulated parts) reads the scenario's raw counts as
+the board reads its sensors. Over its own terminal, through the serial client
+(verification/terminal_client.py), this level
+
+1. switches the terminal to exact output (``x``: every value is the integer of
+   its C type, and each CSV row carries the raw counts it was computed from);
+2. writes the scenario's calibration (the same parameters L2 runs with, from
+   the run's calibration phases and host-side fits) with ``w``, and reads the
+   parameter set back with ``s``;
+3. runs every command that runs a generated chain (a..n), and compares every
+   value the firmware printed, row by row and every result, with the same chain
+   composed at L2 from the generated blocks (verification/chain_run.py) on the
+   raw counts of those rows and the parameters ``s`` printed before it.
+
+Any difference is a failure naming the scenario, the command, the sample and the
+output.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import tempfile
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from inclino.codegen.ir import BlockIR
+from inclino.models.design import Design
+from inclino.models.plant.scenario import PlantRun
+from numpy.typing import NDArray
+
+from .chain_run import manifest_chain, run_chain_on
+from .levels import StepFn
+from .terminal_client import TerminalClient, crc16_ccitt_false, open_port
+from .vdevice import VirtualDevice, build
+
+#: the commands that run a chain (models/chains.py), in the order the level runs them
+CHAIN_COMMANDS = "kldcabhigfjemn"
+STREAM_COMMANDS = "ejmn"
+STREAM_ROWS = 200
+RAW_CHANNELS = tuple(f"{p}_{a}" for p in ("accel", "gyro", "mmc", "bm") for a in "xyz")
+SPEED = "20"  # simulated seconds per wall second: the host reads every line in time
+
+
+@dataclass
+class CommandCheck:
+    """One command of one scenario at L5 against L2."""
+
+    scenario: str
+    command: str
+    chain: str
+    samples: int
+    failures: list[str] = field(default_factory=list)
+
+    @property
+    def ok(self) -> bool:
+        return not self.failures
+
+
+def write_raw_csv(plant: PlantRun, path: Path, period_s: float) -> Path:
+    """The scenario's raw counts in the file format the virtual device reads."""
+    cols = {"accel": plant.accel_raw, "gyro": plant.gyro_raw, "mmc": plant.mmc_raw,
+            "bm": plant.bm_raw}
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh, lineterminator="\n")
+        w.writerow(["t_s", *(f"{c}_raw" for c in RAW_CHANNELS), "temp_raw"])
+        for k in range(plant.trace.n):
+            vals = [int(cols[p][k, i]) for p in cols for i in range(3)]
+            w.writerow([f"{k * period_s:.6f}", *vals, 0])
+    return path
+
+
+def write_params(client: TerminalClient, raw: Mapping[str, int]) -> None:
+    """``w``: every parameter as its raw integer, then the CRC of the lines."""
+    lines = [f"{k}={v}" for k, v in raw.items()]
+    crc = crc16_ccitt_false("".join(ln + "\n" for ln in lines).encode("ascii"))
+    reply = client.command("w", extra_lines=[*lines, f"crc={crc:04X}"])
+    if reply.value("stored") != "yes":
+        raise RuntimeError(f"w: the device did not store the calibration: {reply.results}")
+
+
+def read_params(client: TerminalClient, keys: set[str]) -> dict[str, int]:
+    """``s`` in exact output: every parameter's raw integer."""
+    return {k: int(v) for k, v in client.command("s").results if k in keys}
+
+
+def _columns(reply: Any, names: list[str]) -> dict[str, NDArray[np.int64]]:
+    head = reply.header or []
+    idx = {n: head.index(n) for n in names if n in head}
+    return {n: np.asarray([int(r[i]) for r in reply.rows], dtype=np.int64)
+            for n, i in idx.items()}
+
+
+def compare(check: CommandCheck, name: str, got: NDArray[np.int64],
+            want: NDArray[np.int64]) -> None:
+    if got.shape != want.shape:
+        check.failures.append(f"{check.scenario}: command {check.command} (chain "
+                              f"{check.chain}): {name}: {got.size} values, L2 {want.size}")
+        return
+    bad = np.flatnonzero(got != want)
+    if bad.size:
+        k = int(bad[0])
+        check.failures.append(
+            f"{check.scenario}: command {check.command} (chain {check.chain}): output {name} "
+            f"differs first at sample {k} of {got.size}: firmware {int(got[k])}, L2 "
+            f"{int(want[k])} ({bad.size} samples differ)")
+
+
+def check_command(
+    client: TerminalClient, scenario: str, letter: str, design: Design,
+    manifest: Mapping[str, Any], irs: Mapping[str, BlockIR],
+    step_for: Callable[[BlockIR], StepFn], initial_for: Callable[[BlockIR], dict[str, int]],
+) -> CommandCheck:
+    keys = {p["key"] for p in manifest["chains"]["params"]}
+    params = read_params(client, keys)
+    rows = STREAM_ROWS if letter in STREAM_COMMANDS else None
+    reply = client.command(letter, stop_after_rows=rows)
+    chain = manifest_chain(manifest, reply.name)
+    check = CommandCheck(scenario, letter, reply.name, len(reply.rows))
+    index = _columns(reply, ["i"]).get("i", np.zeros(0, dtype=np.int64))
+    if reply.dropped_lines or not np.array_equal(index, np.arange(index.size)):
+        check.failures.append(f"{scenario}: command {letter}: rows missing "
+                              f"(dropped_lines={reply.dropped_lines}); the host read too slowly")
+        return check
+    raw_cols = _columns(reply, [f"raw_{c}" for c in RAW_CHANNELS])
+    raw = {k[4:]: v for k, v in raw_cols.items()}
+    want = run_chain_on(design, chain, irs, step_for, initial_for, raw, params)
+    got = _columns(reply, [o["name"] for o in chain["outputs"]])
+    for name, w in want.outputs.items():
+        compare(check, name, got.get(name, np.zeros(0, dtype=np.int64)), w)
+    for name, w in want.results.items():
+        compare(check, f"result {name}", np.asarray([int(reply.value(name))]), np.asarray([w]))
+    return check
+
+
+def run_firmware_level(
+    design: Design, scenario: str, plant: PlantRun, manifest: Mapping[str, Any],
+    irs: list[BlockIR], step_for: Callable[[BlockIR], StepFn],
+    initial_for: Callable[[BlockIR], dict[str, int]], calibration: Mapping[str, int],
+    work_dir: Path | None = None, progress: Callable[[str], None] | None = None,
+) -> list[CommandCheck]:
+    """Every chain command of one scenario on the virtual device, against L2."""
+    say = progress or (lambda _m: None)
+    exe = build()
+    by = {ir.instance: ir for ir in irs}
+    with tempfile.TemporaryDirectory(prefix="inclino-l5-") as tmp:
+        root = work_dir or Path(tmp)
+        period = 1.0 / design.sampling.sample_rate_hz
+        csv_path = write_raw_csv(plant, root / f"{scenario}.csv", period)
+        with VirtualDevice(csv_path, root / f"{scenario}.eeprom", root / f"{scenario}.pty",
+                           "--speed", SPEED, exe=exe, paused=True) as dev:
+            client = open_port(dev.port, timeout=30.0)
+            try:
+                dev.control("start")
+                client.drain(quiet_s=0.3, limit_s=3.0)
+                client.set_exact(True)
+                write_params(client, calibration)
+                checks = []
+                for letter in CHAIN_COMMANDS:
+                    say(f"{scenario}: L5 command {letter}")
+                    checks.append(check_command(client, scenario, letter, design, manifest,
+                                                by, step_for, initial_for))
+            finally:
+                client.close()
+    return checks
+
+
+def load_manifest(gen_dir: Path) -> dict[str, Any]:
+    data: dict[str, Any] = json.loads((gen_dir / "manifest.json").read_text(encoding="utf-8"))
+    return data
