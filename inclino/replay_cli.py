@@ -13,14 +13,30 @@ from . import device_cli
 
 def cmd_replay(args: argparse.Namespace) -> int:
     from .models.design import load_design
-    from .verification.replay import ReplayError, plot, replay
+    from .verification.replay import REPLAYS, ReplayError, plot, replay, replay_chain
 
     try:
         meta, header, rows = device_cli.read_recording(Path(args.recording))
-        r = replay(load_design(args.design), meta, header, rows)
+        design = load_design(args.design)
+        whole = replay_chain(design, meta, header, rows) if meta.get("exact") == "on" else None
+        r = replay(design, meta, header, rows) if meta.get("mode") in REPLAYS else None
     except (ReplayError, ValueError) as e:
         print(f"inclino replay: error: {args.recording}: {e}", file=sys.stderr)
         return 2
+    if whole is not None:
+        print(f"{args.recording}: mode {whole.mode}, {whole.n} samples in exact output: chain "
+              f"{whole.chain} at L1 on the recorded raw counts and calibration")
+        for name, eq in whole.equal.items():
+            diff = whole.first_difference[name]
+            print(f"  {name:<20} equal to the device on {eq} of {whole.n} samples"
+                  + ("" if diff is None else f", first difference at row {diff}"))
+    if r is None:
+        if whole is None:
+            print(f"inclino replay: error: {args.recording}: mode {meta.get('mode')!r} "
+                  "needs a recording in exact output (inclino device record does so when "
+                  "the firmware has x)", file=sys.stderr)
+            return 2
+        return 0 if whole.bit_exact else 1
     print(f"{args.recording}: mode {r.mode}, {r.n} samples, block {r.instance} -> {r.output}")
     print(f"  L1 (twin) printed as the firmware prints: equal to the device on "
           f"{r.l1_text_equal} of {r.n} samples"
@@ -31,7 +47,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
     if args.plot:
         plot(r, Path(args.plot))
         print(f"  plot: {args.plot}")
-    ok = r.bit_exact and r.l0_max_diff_deg <= r.bound_deg
+    ok = r.bit_exact and r.l0_max_diff_deg <= r.bound_deg and (whole is None or whole.bit_exact)
     return 0 if ok else 1
 
 

@@ -158,3 +158,85 @@ def plot(r: Replay, path: Path) -> Path:
     fig.savefig(path, dpi=100)
     plt.close(fig)
     return path
+
+
+@dataclass
+class ChainReplay:
+    """A recording in exact output replayed through its whole chain at L1."""
+
+    mode: str
+    chain: str
+    n: int
+    equal: dict[str, int]  # output -> rows where L1 == the device
+    first_difference: dict[str, int | None]
+
+    @property
+    def bit_exact(self) -> bool:
+        return all(v == self.n for v in self.equal.values())
+
+
+def replay_chain(design: Design, meta: dict[str, str], header: list[str],
+                 rows: list[list[str]]) -> ChainReplay:
+    """Every output of the recorded stream's chain (generated/manifest.json "chains")
+    from the raw counts the exact rows carry (``raw_<channel>``), with the parameter
+    set the recording's ``s`` holds, through the L1 twin of each block
+    (verification/chain_run.py composes the chain as the generated one does)."""
+    import json
+
+    from inclino.codegen.generate import lower_system
+
+    from inclino import REPO_ROOT
+
+    from .chain_run import manifest_chain, run_chain_on
+    from .levels import to_raw
+
+    if meta.get("exact") != "on":
+        raise ReplayError("not a recording in exact output (# exact=on): no raw counts")
+    raw_cols = [h for h in header if h.startswith("raw_")]
+    if not raw_cols:
+        raise ReplayError("the recording's rows carry no raw_<channel> columns")
+    manifest = json.loads((REPO_ROOT / "generated" / "manifest.json").read_text())
+    try:
+        chain = manifest_chain(manifest, meta.get("name", ""))
+    except KeyError as e:
+        raise ReplayError(str(e)) from e
+    params: dict[str, int] = {}
+    for p in manifest["chains"]["params"]:
+        v = meta.get(f"s.{p['key']}")
+        if v is None:
+            raise ReplayError(f"the recording's calibration (# s.) lacks {p['key']}")
+        try:
+            params[p["key"]] = int(v)
+        except ValueError as e:
+            raise ReplayError(f"# s.{p['key']}={v}: not the raw integer of exact output") from e
+    if design.sha256 not in _IRS:
+        _IRS[design.sha256] = {i.instance: i for i in lower_system(design)}
+    irs = _IRS[design.sha256]
+    twins = {name: Twin(ir) for name, ir in irs.items()}
+    insts = {i.name: i for i in system(design)}
+
+    def initial_for(ir: BlockIR) -> dict[str, int]:
+        inst = insts[ir.instance]
+        return {o: to_raw(s, inst.initial_state.get(o, 0.0))
+                for o, s in zip(ir.state_pairs, ir.states, strict=True)}
+
+    def col(name: str) -> NDArray[np.int64]:
+        j = header.index(name)
+        try:
+            return np.array([int(r[j]) for r in rows], dtype=np.int64)
+        except ValueError as e:
+            raise ReplayError(f"column {name}: {e}") from e
+
+    raw = {c[4:]: col(c) for c in raw_cols}
+    res = run_chain_on(design, chain, irs, lambda ir: twins[ir.instance].step, initial_for,
+                       raw, params)
+    equal: dict[str, int] = {}
+    first: dict[str, int | None] = {}
+    for name, want in res.outputs.items():
+        if name not in header:
+            raise ReplayError(f"the recording lacks the chain's output column {name}")
+        got = col(name)
+        bad = np.flatnonzero(got != want)
+        equal[name] = int(len(rows) - bad.size)
+        first[name] = int(bad[0]) if bad.size else None
+    return ChainReplay(meta.get("mode", "?"), chain["name"], len(rows), equal, first)

@@ -205,21 +205,30 @@ def turn_csv(tmp_path_factory) -> Path:
     return scenario_csv(tmp_path_factory.mktemp("rec"), "turn", SEGMENTS["turn"])
 
 
-@pytest.mark.parametrize("mode", ["e", "j", "m"])
+@pytest.mark.parametrize("mode", ["e", "j", "m", "n"])
 def test_record_then_replay_is_bit_exact(turn_csv, tmp_path, capsys, mode):
-    """A turning board (e, j: every azimuth; m: the tilt of a flat board) recorded
-    for 2 s, replayed: the twin prints what the device printed on every row."""
+    """A turning board (e, j: every azimuth; m: the tilt of a flat board; n: the
+    filter, the gyro integrals, the compass) recorded for 2 s in exact output,
+    replayed: the chain at L1 on the recorded raw counts gives every output the
+    device printed, on every row; e, j, m also through their block's L0."""
     with VirtualDevice(turn_csv, tmp_path / "eeprom.bin", tmp_path / "tty") as dev:
         assert inclino("device", "record", "--port", dev.port, "--mode", mode, "--seconds", "2",
                        "--out", str(tmp_path / "run.csv"), "--quiet") == 0
     text = (tmp_path / "run.csv").read_text()
     assert text.startswith(f"# mode={mode}\n") and "# s.calibration_source=" in text
+    assert "# exact=on" in text
     rows = [ln for ln in text.splitlines() if ln[:1].isdigit()]
     assert len(rows) >= 200
-    assert inclino("replay", str(tmp_path / "run.csv"), "--plot", str(tmp_path / "r.png")) == 0
+    args = ["replay", str(tmp_path / "run.csv")]
+    if mode != "n":
+        args += ["--plot", str(tmp_path / "r.png")]
+    assert inclino(*args) == 0
     out = capsys.readouterr().out
-    assert f"equal to the device on {len(rows)} of {len(rows)} samples" in out
-    assert (tmp_path / "r.png").exists()
+    outputs = {"e": 3, "j": 3, "m": 4, "n": 5}[mode]  # the chain's columns
+    assert out.count(f"equal to the device on {len(rows)} of {len(rows)} samples") \
+        == outputs + (mode != "n")
+    if mode != "n":
+        assert (tmp_path / "r.png").exists()
 
 
 def test_replay_refuses_n_and_names_a_torn_row(tmp_path, capsys):
@@ -227,7 +236,7 @@ def test_replay_refuses_n_and_names_a_torn_row(tmp_path, capsys):
     p.write_text("# mode=n\ni,cf_azimuth_deg,mmc_azimuth_deg,gyro_rect_deg,gyro_trap_deg\n"
                  "0,1.00,1.00,1.00,1.00\n")
     assert inclino("replay", str(p)) == 2
-    assert "n prints outputs only" in capsys.readouterr().err
+    assert "needs a recording in exact output" in capsys.readouterr().err
     p.write_text("# mode=e\ni,mx_cal,my_cal,azimuth_deg\n0,1.25,2.00,10.00\n1,1.25\n")
     assert inclino("replay", str(p)) == 2
     assert f"{p}:4: 2 fields, the header has 4" in capsys.readouterr().err
@@ -240,7 +249,7 @@ def test_replay_finds_a_changed_value(turn_csv, tmp_path, capsys):
     lines = (tmp_path / "run.csv").read_text().splitlines()
     k = next(i for i, ln in enumerate(lines) if ln.startswith("10,"))
     f = lines[k].split(",")
-    f[3] = f"{(float(f[3]) + 0.01) % 360:.2f}"  # one centidegree off on row 10
+    f[3] = str((int(f[3]) + 1) % 65536)  # one binary-angle step off on row 10
     lines[k] = ",".join(f)
     (tmp_path / "run.csv").write_text("\n".join(lines) + "\n")
     assert inclino("replay", str(tmp_path / "run.csv")) == 1
