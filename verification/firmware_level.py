@@ -35,9 +35,10 @@ from inclino.models.design import Design
 from inclino.models.plant.scenario import PlantRun
 from numpy.typing import NDArray
 
+from .calcheck import expected_refusal
 from .chain_run import manifest_chain, run_chain_on
 from .levels import StepFn
-from .terminal_client import TerminalClient, crc16_ccitt_false, open_port
+from .terminal_client import DeviceError, TerminalClient, crc16_ccitt_false, open_port
 from .vdevice import VirtualDevice, build
 
 #: the commands that run a chain (models/chains.py), in the order the level runs them
@@ -121,7 +122,13 @@ def check_command(
     keys = {p["key"] for p in manifest["chains"]["params"]}
     params = read_params(client, keys)
     rows = STREAM_ROWS if letter in STREAM_COMMANDS else None
-    reply = client.command(letter, stop_after_rows=rows)
+    reply = client.command(letter, stop_after_rows=rows, raise_on_err=False)
+    # a calibration batch the board refuses to store (app_calcheck.h: a board that
+    # moved during k, less than a full turn during a b f g) prints one ERR and no
+    # results; any other ERR is a failure of the command
+    refusal = [e for e in reply.errors if e.startswith(f"{letter}: ")]
+    if len(refusal) != len(reply.errors) or not reply.complete:
+        raise DeviceError(reply.errors[0] if reply.errors else "no END", letter, reply)
     chain = manifest_chain(manifest, reply.name)
     check = CommandCheck(scenario, letter, reply.name, len(reply.rows))
     index = _columns(reply, ["i"]).get("i", np.zeros(0, dtype=np.int64))
@@ -135,6 +142,14 @@ def check_command(
     got = _columns(reply, [o["name"] for o in chain["outputs"]])
     for name, w in want.outputs.items():
         compare(check, name, got.get(name, np.zeros(0, dtype=np.int64)), w)
+    should, why = expected_refusal(design, letter, raw)
+    if should is not None and should != bool(refusal):
+        check.failures.append(
+            f"{scenario}: command {letter}: the firmware {'refused' if refusal else 'stored'}"
+            f" ({refusal[0] if refusal else 'no ERR'}), its check on the raw counts says "
+            f"{'refuse' if should else 'store'} ({why})")
+    if refusal:
+        return check  # nothing stored, no results to compare
     for name, w in want.results.items():
         compare(check, f"result {name}", np.asarray([int(reply.value(name))]), np.asarray([w]))
     return check
