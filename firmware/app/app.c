@@ -110,6 +110,7 @@ void app_init(void)
 {
     app_out_init();
     hal_sample_timer_start(APP_SAMPLE_PERIOD_US);
+    app_log_power_up(); /* hal_millis counts from 0 again: a marker goes before the next records */
     start_up();
 }
 

@@ -2,6 +2,7 @@
 #include "app_calstore.h"
 
 #include <stdbool.h>
+#include <stddef.h>
 
 #include "app_crc16.h"
 #include "drv_cat24m01.h"
@@ -210,21 +211,40 @@ app_cal_source_t app_calstore_load(app_cal_t *cal)
     return any_corrupt ? APP_CAL_SRC_CORRUPT : APP_CAL_SRC_NONE;
 }
 
-drv_status_t app_calstore_save(const app_cal_t *cal)
+/* The slot a save goes to (not the one holding the newest block) and its generation. */
+static uint8_t save_target(void)
+{
+    return (s_slot == 0u) ? 1u : 0u;
+}
+
+static uint16_t save_generation(void)
+{
+    return (s_slot == APP_CAL_NO_SLOT) ? 1u : (uint16_t)(s_generation + 1u);
+}
+
+drv_status_t app_calstore_save_write(const app_cal_t *cal)
+{
+    uint8_t block[APP_CAL_BLOCK_BYTES];
+    const uint8_t target = save_target();
+    drv_status_t st;
+    app_cal_encode(cal, save_generation(), block);
+    st = drv_cat24m01_write(k_slot_addr[target], block, (uint16_t)APP_CAL_BLOCK_BYTES);
+    if (st != DRV_OK) {
+        s_slot_state[target] = APP_CAL_SLOT_READ_ERROR;
+    }
+    return st;
+}
+
+drv_status_t app_calstore_save_verify(const app_cal_t *cal)
 {
     uint8_t block[APP_CAL_BLOCK_BYTES];
     uint8_t check[APP_CAL_BLOCK_BYTES];
-    const uint8_t target = (s_slot == 0u) ? 1u : 0u;
-    const uint16_t gen = (s_slot == APP_CAL_NO_SLOT) ? 1u : (uint16_t)(s_generation + 1u);
+    const uint8_t target = save_target();
+    const uint16_t gen = save_generation();
     drv_status_t st;
     uint8_t i;
 
     app_cal_encode(cal, gen, block);
-    st = drv_cat24m01_write(k_slot_addr[target], block, (uint16_t)APP_CAL_BLOCK_BYTES);
-    if (st != DRV_OK) {
-        s_slot_state[target] = APP_CAL_SLOT_READ_ERROR;
-        return st;
-    }
     st = drv_cat24m01_read(k_slot_addr[target], check, (uint16_t)APP_CAL_BLOCK_BYTES);
     if (st != DRV_OK) {
         return st;
@@ -241,20 +261,94 @@ drv_status_t app_calstore_save(const app_cal_t *cal)
     return DRV_OK;
 }
 
-drv_status_t app_calstore_reset(void)
+drv_status_t app_calstore_save(const app_cal_t *cal)
+{
+    const drv_status_t st = app_calstore_save_write(cal);
+    return (st != DRV_OK) ? st : app_calstore_save_verify(cal);
+}
+
+/* Slot i's magic overwritten with 0xFF: one write cycle of 4 bytes. */
+static drv_status_t invalidate(uint8_t i)
 {
     static const uint8_t erased[4] = {0xFFu, 0xFFu, 0xFFu, 0xFFu};
-    uint8_t i;
-    for (i = 0u; i < 2u; i++) {
-        const drv_status_t st = drv_cat24m01_write(k_slot_addr[i], erased, 4u);
+    const drv_status_t st = drv_cat24m01_write(k_slot_addr[i], erased, 4u);
+    if (st == DRV_OK) {
+        s_slot_state[i] = APP_CAL_SLOT_EMPTY;
+    }
+    return st;
+}
+
+drv_status_t app_calstore_reset_step(uint8_t step)
+{
+    drv_status_t st;
+    if (step >= APP_CAL_RESET_STEPS) {
+        return DRV_ERR_RANGE;
+    }
+    if (step == 0u) {
+        /* the slot not in use (older or empty) first: a cut before step 1
+         * leaves the calibration in use, never an older one */
+        return invalidate(save_target());
+    }
+    st = invalidate((s_slot == APP_CAL_NO_SLOT) ? 1u : s_slot);
+    if (st == DRV_OK) {
+        s_slot = APP_CAL_NO_SLOT;
+        s_generation = 0u;
+    }
+    return st;
+}
+
+drv_status_t app_calstore_reset(void)
+{
+    uint8_t step;
+    for (step = 0u; step < APP_CAL_RESET_STEPS; step++) {
+        const drv_status_t st = app_calstore_reset_step(step);
         if (st != DRV_OK) {
             return st;
         }
-        s_slot_state[i] = APP_CAL_SLOT_EMPTY;
     }
-    s_slot = APP_CAL_NO_SLOT;
-    s_generation = 0u;
     return DRV_OK;
+}
+
+uint16_t app_calstore_erase_steps(const app_cal_t *keep)
+{
+    return (keep != NULL) ? (uint16_t)(2u + APP_CAL_PAGE_ERASE_STEPS)
+                          : (uint16_t)(2u * APP_CAL_PAGE_ERASE_STEPS);
+}
+
+/* Part `part` (0..7, from the page start, magic first) of slot i's page. */
+static drv_status_t erase_part(uint8_t i, uint16_t part)
+{
+    const drv_status_t st =
+        drv_cat24m01_erase(k_slot_addr[i] + (uint32_t)part * APP_CAL_ERASE_STEP_BYTES,
+                           (uint16_t)APP_CAL_ERASE_STEP_BYTES);
+    if (st == DRV_OK) {
+        s_slot_state[i] = APP_CAL_SLOT_EMPTY;
+        if (s_slot == i) {
+            s_slot = APP_CAL_NO_SLOT;
+            s_generation = 0u;
+        }
+    }
+    return st;
+}
+
+drv_status_t app_calstore_erase_step(uint16_t step, const app_cal_t *keep)
+{
+    if (step >= app_calstore_erase_steps(keep)) {
+        return DRV_ERR_RANGE;
+    }
+    if (keep == NULL) {
+        /* nothing stored is in use: slot A's page, then slot B's */
+        return erase_part((uint8_t)(step / APP_CAL_PAGE_ERASE_STEPS),
+                          (uint16_t)(step % APP_CAL_PAGE_ERASE_STEPS));
+    }
+    if (step == 0u) {
+        return app_calstore_save_write(keep); /* into the slot not in use */
+    }
+    if (step == 1u) {
+        return app_calstore_save_verify(keep); /* now the newest: in use */
+    }
+    /* the slot that held it before, only now */
+    return erase_part(save_target(), (uint16_t)(step - 2u));
 }
 
 uint8_t app_calstore_slot(void)

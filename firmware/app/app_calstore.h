@@ -8,6 +8,8 @@
  * Two slots: a save goes to the slot not holding the newest valid block,
  * with generation + 1, so a power loss while saving leaves the previous
  * calibration readable. Load takes the valid slot of the newer generation.
+ * A slot is never erased or invalidated while it holds the only copy of the
+ * calibration in use (reset and `p`'s steps below keep that order).
  *
  * Calibration block (APP_CAL_BLOCK_BYTES = 60, little-endian):
  *   0..3   magic "INCC"
@@ -83,10 +85,36 @@ app_cal_slot_state_t app_cal_decode(const uint8_t block[APP_CAL_BLOCK_BYTES], ap
 /* Read both slots; fills *cal with the newest valid block or the defaults. */
 app_cal_source_t app_calstore_load(app_cal_t *cal);
 /* Write *cal to the other slot with the next generation (then it is the
- * newest); reads it back and checks it. */
+ * newest); reads it back and checks it: save_write then save_verify. */
 drv_status_t app_calstore_save(const app_cal_t *cal);
-/* Invalidate both slots (their magic overwritten with 0xFF). */
+/* The two halves of a save, for callers with a time budget: one write cycle
+ * into the slot not holding the newest block, then the read-back; only a
+ * verified block becomes the one in use (slot, generation). */
+drv_status_t app_calstore_save_write(const app_cal_t *cal);
+drv_status_t app_calstore_save_verify(const app_cal_t *cal);
+
+/* Invalidate both slots (their magic overwritten with 0xFF) in
+ * APP_CAL_RESET_STEPS steps of one write cycle each (`r` runs one per
+ * app_poll): step 0 the slot not in use, step 1 the slot in use, so a power
+ * loss between them leaves the calibration that was in use, never an older
+ * one. app_calstore_reset runs both. */
+#define APP_CAL_RESET_STEPS 2u
+drv_status_t app_calstore_reset_step(uint8_t step);
 drv_status_t app_calstore_reset(void);
+
+/* `p`'s part: the two calibration pages in steps of one write cycle each
+ * (app_calstore_erase_steps(keep) of them). keep = the calibration in use
+ * when it came from the EEPROM: step 0 writes it into the slot not in use
+ * (generation + 1), step 1 reads it back (then it is the one in use), steps
+ * 2..9 erase the page of the slot that held it, in parts of 32 bytes from
+ * the magic on. keep = NULL (nothing stored is in use): slot A's page, then
+ * B's. At every point a power loss leaves the calibration in use loadable
+ * (the old block until the new one is verified, the new one from then on);
+ * a failed step leaves the old slot untouched. */
+#define APP_CAL_ERASE_STEP_BYTES 32u
+#define APP_CAL_PAGE_ERASE_STEPS 8u /* 256 / APP_CAL_ERASE_STEP_BYTES */
+uint16_t app_calstore_erase_steps(const app_cal_t *keep);
+drv_status_t app_calstore_erase_step(uint16_t step, const app_cal_t *keep);
 /* After load/save: the slot index in use (0 = A, 1 = B, 0xFF none), its generation,
  * and the state of each slot seen by the last load. */
 uint8_t app_calstore_slot(void);

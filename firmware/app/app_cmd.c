@@ -3,6 +3,7 @@
 
 #include <stddef.h>
 
+#include "app_erase.h"
 #include "app_fmt.h"
 #include "app_imu.h"
 #include "app_log.h"
@@ -34,7 +35,8 @@ typedef enum {
     K_STREAM, /* until stopped */
     K_DUMP, /* o */
     K_ERASE, /* p: one erase step per pass, red LED */
-    K_INSTANT /* s, r: results only */
+    K_RESET, /* r: one slot invalidated per pass */
+    K_INSTANT /* s: results only */
 } kind_t;
 
 /* what a magnetometer command does (a..e, f..j in the same order) */
@@ -117,7 +119,7 @@ static const cmd_info_t k_cmds[] = {
     {'o', K_DUMP, "log_read", "slot,seq,type,index,value_deg,time_ms", NULL, MAG_HARD},
     {'p', K_ERASE, "eeprom_erase", NULL, NULL, MAG_HARD},
     {'s', K_INSTANT, "calibration_print", NULL, NULL, MAG_HARD},
-    {'r', K_INSTANT, "calibration_reset", NULL, NULL, MAG_HARD},
+    {'r', K_RESET, "calibration_reset", NULL, NULL, MAG_HARD},
 };
 
 static app_cal_t *s_cal;
@@ -156,11 +158,20 @@ static struct {
             uint16_t valid;
             uint16_t torn;
             uint16_t read_errors;
+            uint16_t gaps;
         } dump;
         struct {
-            uint16_t step; /* steps done (app_log_erase_step) */
+            uint16_t step; /* steps done (app_erase_step) */
+            uint16_t steps; /* app_erase_steps(keep) */
+            const app_cal_t *keep; /* the calibration in use, when stored; else NULL */
             drv_status_t status;
+            drv_status_t cal_status; /* of the rewrite of keep */
+            bool cal_written; /* keep written and read back */
         } erase;
+        struct {
+            uint8_t step; /* app_calstore_reset_step */
+            drv_status_t status;
+        } reset;
     } u;
 } s_job;
 
@@ -191,6 +202,11 @@ static const cmd_info_t *find(char c)
 char app_cmd_running(void)
 {
     return (s_job.phase == PH_IDLE || s_job.info == NULL) ? '\0' : s_job.info->letter;
+}
+
+bool app_cmd_begin_pending(void)
+{
+    return s_job.phase == PH_BEGIN;
 }
 
 bool app_cmd_is_stream(char c)
@@ -782,9 +798,13 @@ static void dump_step(void)
             app_line_u32(&l, rec.seq);
             app_line_char(&l, ',');
             app_line_str(&l, app_log_type_name(rec.type));
-            app_line_char(&l, ',');
-            app_line_u32(&l, rec.index);
-            csv_deg16(&l, rec.value_bam);
+            if (rec.type == APP_LOG_TYPE_POWER_UP) {
+                app_line_str(&l, ",,"); /* a marker: no index, no value */
+            } else {
+                app_line_char(&l, ',');
+                app_line_u32(&l, rec.index);
+                csv_deg16(&l, rec.value_bam);
+            }
             app_line_char(&l, ',');
             app_line_u32(&l, rec.time_ms);
             (void)app_out_line(&l);
@@ -794,7 +814,7 @@ static void dump_step(void)
         } else if (st == APP_LOG_SLOT_READ_ERROR) {
             s_job.u.dump.read_errors++;
         } else {
-            /* erased inside the used range cannot happen after app_log_open */
+            s_job.u.dump.gaps++; /* an erased slot inside the used range */
         }
         s_job.u.dump.slot++;
     }
@@ -826,19 +846,29 @@ static void print_calibration(void)
 }
 
 /* One erase step (one EEPROM write cycle) per pass: app_log_erase_step
- * says why one step fits in a sample period. */
+ * says why one step fits in a sample period; app_erase.h gives the order
+ * that keeps the calibration in use. */
 static void erase_step(void)
 {
-    const drv_status_t st = app_log_erase_step(s_job.u.erase.step);
+    const uint16_t step = s_job.u.erase.step;
+    const drv_status_t st = app_erase_step(step, s_job.u.erase.keep);
     if (st != DRV_OK) {
         s_job.u.erase.status = st;
+        if (s_job.u.erase.keep != NULL && app_erase_step_is_calibration(step) &&
+            !s_job.u.erase.cal_written) {
+            s_job.u.erase.cal_status = st; /* the old slot stays untouched */
+        }
         s_job.stop = true;
         return;
     }
+    if (s_job.u.erase.keep != NULL && step == APP_LOG_ERASE_STEPS + 1u) {
+        s_job.u.erase.cal_written = true; /* written and read back: in use */
+    }
     s_job.u.erase.step++;
-    if (s_job.u.erase.step >= APP_LOG_ERASE_STEPS) {
+    if (s_job.u.erase.step >= s_job.u.erase.steps) {
         s_job.stop = true;
     } else if (s_job.u.erase.step % APP_CMD_ERASE_PROGRESS_STEPS == 0u &&
+               s_job.u.erase.step <= APP_LOG_ERASE_STEPS &&
                app_out_free() >= (uint16_t)(APP_LINE_MAX + 2u)) {
         res_u32("erased_pages", s_job.u.erase.step / APP_CMD_ERASE_STEPS_PER_PAGE);
     } else {
@@ -846,22 +876,48 @@ static void erase_step(void)
     }
 }
 
-/* After the last step, in a pass of its own: the results, and the
- * calibration in use written back (the erase took its slots too). */
+/* Pages done: the log pages erased, then both calibration pages once the
+ * calibration part has run (one of them holding the calibration in use). */
+static uint16_t erased_pages(void)
+{
+    const uint16_t step = s_job.u.erase.step;
+    if (step >= s_job.u.erase.steps) {
+        return (uint16_t)DRV_CAT24M01_PAGES;
+    }
+    return (uint16_t)((step < APP_LOG_ERASE_STEPS ? step : APP_LOG_ERASE_STEPS) /
+                      APP_CMD_ERASE_STEPS_PER_PAGE);
+}
+
+/* After the last step, in a pass of its own: the results. */
 static void erase_finish(void)
 {
     const drv_status_t st = s_job.u.erase.status;
     res_str("erase", (st == DRV_OK) ? "ok" : drv_status_name(st));
-    res_u32("erased_pages", s_job.u.erase.step / APP_CMD_ERASE_STEPS_PER_PAGE);
-    if (st == DRV_OK && s_source == APP_CAL_SRC_EEPROM) {
-        const drv_status_t cst = app_calstore_save(s_cal);
-        res_str("calibration_rewritten", (cst == DRV_OK) ? "yes" : drv_status_name(cst));
+    res_u32("erased_pages", erased_pages());
+    if (s_job.u.erase.cal_written) {
+        res_str("calibration_rewritten", "yes");
+    } else if (s_job.u.erase.cal_status != DRV_OK) {
+        res_str("calibration_rewritten", drv_status_name(s_job.u.erase.cal_status));
     } else {
         res_str("calibration_rewritten", "no");
-        if (st == DRV_OK) {
-            (void)app_calstore_load(s_cal); /* slots now empty: state and defaults agree */
-            s_source = APP_CAL_SRC_NONE;
-        }
+    }
+    if (st == DRV_OK && s_job.u.erase.keep == NULL) {
+        s_source = APP_CAL_SRC_NONE; /* nothing is stored now */
+    }
+}
+
+/* One slot per pass: app_calstore_reset_step (the slot not in use first). */
+static void reset_step(void)
+{
+    const drv_status_t st = app_calstore_reset_step(s_job.u.reset.step);
+    if (st != DRV_OK) {
+        s_job.u.reset.status = st;
+        s_job.stop = true;
+        return;
+    }
+    s_job.u.reset.step++;
+    if (s_job.u.reset.step >= APP_CAL_RESET_STEPS) {
+        s_job.stop = true;
     }
 }
 
@@ -899,10 +955,19 @@ void app_cmd_start(char c)
         s_job.u.dump.valid = 0u;
         s_job.u.dump.torn = 0u;
         s_job.u.dump.read_errors = 0u;
+        s_job.u.dump.gaps = 0u;
         break;
     case 'p':
         s_job.u.erase.step = 0u;
+        s_job.u.erase.keep = (s_source == APP_CAL_SRC_EEPROM) ? s_cal : NULL;
+        s_job.u.erase.steps = app_erase_steps(s_job.u.erase.keep);
         s_job.u.erase.status = DRV_OK;
+        s_job.u.erase.cal_status = DRV_OK;
+        s_job.u.erase.cal_written = false;
+        break;
+    case 'r':
+        s_job.u.reset.step = 0u;
+        s_job.u.reset.status = DRV_OK;
         break;
     default:
         break;
@@ -1000,6 +1065,12 @@ static void do_run(bool sample_due)
             s_job.phase = PH_FINISH;
         }
         break;
+    case K_RESET:
+        reset_step();
+        if (s_job.stop) {
+            s_job.phase = PH_FINISH;
+        }
+        break;
     case K_INSTANT:
     default:
         s_job.phase = PH_FINISH;
@@ -1030,6 +1101,7 @@ static void do_finish(void)
     } else if (c == 'o') {
         res_u32("records", s_job.u.dump.valid);
         res_u32("torn_skipped", s_job.u.dump.torn);
+        res_u32("gaps_skipped", s_job.u.dump.gaps);
         if (s_job.u.dump.read_errors != 0u) {
             res_u32("read_errors", s_job.u.dump.read_errors);
         }
@@ -1041,9 +1113,11 @@ static void do_finish(void)
     } else if (c == 's') {
         print_calibration();
     } else if (c == 'r') {
-        const drv_status_t st = app_calstore_reset();
-        app_cal_defaults(s_cal);
-        s_source = APP_CAL_SRC_NONE;
+        const drv_status_t st = s_job.u.reset.status;
+        if (st == DRV_OK) {
+            app_cal_defaults(s_cal);
+            s_source = APP_CAL_SRC_NONE;
+        } /* else: the slot in use may still hold it: it stays in use */
         res_str("reset", (st == DRV_OK) ? "ok" : drv_status_name(st));
         res_str("calibration_source", app_cal_source_name(s_source));
     } else {

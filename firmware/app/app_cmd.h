@@ -22,10 +22,13 @@
  * the first sample to the last. a, b, f, g, k store their result in the
  * calibration block (app_calstore.h) and say `stored=yes` (or the error).
  * e, j, m, n stream until their letter comes again (app_terminal.h).
- * o prints the log, p erases the whole EEPROM one write cycle per pass
- * (app_log_erase_step; red LED on, erased_pages=N progress lines, the
- * calibration in use written back afterwards), s prints the calibration in use,
- * r resets the stored calibration to the generated defaults.
+ * o prints the log (gaps and torn records skipped and counted), p erases
+ * the whole EEPROM one write cycle per pass (app_erase.h: the log from its
+ * end down, then the calibration in use written into the slot not in use
+ * and read back before the other slot is erased; red LED on,
+ * erased_pages=N progress lines), s prints the calibration in use, r resets
+ * the stored calibration to the generated defaults (one slot per pass, the
+ * slot not in use first).
  */
 #ifndef APP_CMD_H
 #define APP_CMD_H
@@ -44,6 +47,8 @@ app_cal_source_t app_cmd_cal_source(void);
 void app_cmd_start(char c);
 /* The running command's letter, '\0' when idle. */
 char app_cmd_running(void);
+/* True while a started command has not printed its BEGIN yet. */
+bool app_cmd_begin_pending(void);
 bool app_cmd_is_stream(char c);
 /* Ask the running stream to finish (its END follows). */
 void app_cmd_stop(void);

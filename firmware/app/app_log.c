@@ -7,6 +7,7 @@
 static uint16_t s_used;
 static uint32_t s_next_seq;
 static app_log_status_t s_status = APP_LOG_OK;
+static bool s_marker_pending;
 
 static void put16(uint8_t *b, uint8_t at, uint16_t v)
 {
@@ -43,7 +44,8 @@ void app_log_encode(const app_log_record_t *rec, uint8_t out[APP_LOG_RECORD_BYTE
 
 static bool valid_type(uint8_t t)
 {
-    return t == APP_LOG_TYPE_COMPASS || t == APP_LOG_TYPE_GYRO_AZIMUTH || t == APP_LOG_TYPE_TILT;
+    return t == APP_LOG_TYPE_COMPASS || t == APP_LOG_TYPE_GYRO_AZIMUTH || t == APP_LOG_TYPE_TILT ||
+           t == APP_LOG_TYPE_POWER_UP;
 }
 
 app_log_slot_t app_log_decode(const uint8_t in[APP_LOG_RECORD_BYTES], app_log_record_t *rec)
@@ -87,31 +89,56 @@ app_log_slot_t app_log_read_slot(uint16_t slot, app_log_record_t *rec)
     return app_log_decode(buf, rec);
 }
 
+/* Probe for the binary search: is any of the APP_LOG_GAP_WINDOW slots from
+ * `slot` on written (valid or torn)? One 16-byte read per slot, stopping at
+ * the first written one (inside a log: the probed slot itself). */
+static app_log_slot_t probe_written(uint16_t slot, bool *written)
+{
+    uint16_t k;
+    app_log_record_t rec;
+    *written = false;
+    for (k = 0u; k < APP_LOG_GAP_WINDOW && (uint16_t)(slot + k) < APP_LOG_SLOTS; k++) {
+        const app_log_slot_t st = app_log_read_slot((uint16_t)(slot + k), &rec);
+        if (st == APP_LOG_SLOT_READ_ERROR) {
+            return st;
+        }
+        if (st != APP_LOG_SLOT_ERASED) {
+            *written = true;
+            break;
+        }
+    }
+    return APP_LOG_SLOT_VALID;
+}
+
 drv_status_t app_log_open(void)
 {
-    uint16_t lo = 0u; /* every slot below lo is written */
+    uint16_t lo = 0u; /* the end is above every slot below lo */
     uint16_t hi = APP_LOG_SLOTS; /* every slot from hi on is erased */
     app_log_record_t rec;
     uint16_t slot;
 
     s_next_seq = 0u;
     s_used = 0u;
+    /* "some slot of [mid, mid + WINDOW) written" is true below the end of a
+     * log whose gaps are shorter than the window and false from the end on:
+     * the search is logarithmic (13 probes) and steps over such gaps. */
     while (lo < hi) {
         const uint16_t mid = (uint16_t)(lo + (uint16_t)((uint16_t)(hi - lo) / 2u));
-        const app_log_slot_t st = app_log_read_slot(mid, &rec);
-        if (st == APP_LOG_SLOT_READ_ERROR) {
+        bool written = false;
+        if (probe_written(mid, &written) == APP_LOG_SLOT_READ_ERROR) {
             s_status = APP_LOG_EEPROM_ERROR;
             return DRV_ERR_BUS;
         }
-        if (st == APP_LOG_SLOT_ERASED) {
-            hi = mid;
-        } else {
+        if (written) {
             lo = (uint16_t)(mid + 1u);
+        } else {
+            hi = mid;
         }
     }
     s_used = lo;
-    /* the next sequence number follows the newest valid record */
-    for (slot = s_used; slot > 0u; slot--) {
+    /* the next sequence number follows the newest valid record (the search
+     * for it stops after one window of torn or erased slots: bounded work) */
+    for (slot = s_used; slot > 0u && (uint16_t)(s_used - slot) < APP_LOG_SEQ_LOOKBACK; slot--) {
         const app_log_slot_t st = app_log_read_slot((uint16_t)(slot - 1u), &rec);
         if (st == APP_LOG_SLOT_VALID) {
             s_next_seq = rec.seq + 1u;
@@ -121,6 +148,9 @@ drv_status_t app_log_open(void)
             s_status = APP_LOG_EEPROM_ERROR;
             return DRV_ERR_BUS;
         }
+    }
+    if (s_next_seq < (uint32_t)s_used) {
+        s_next_seq = s_used; /* no valid record near the end: every record's seq >= its slot */
     }
     s_status = (s_used >= APP_LOG_SLOTS) ? APP_LOG_FULL : APP_LOG_OK;
     return DRV_OK;
@@ -142,16 +172,38 @@ app_log_status_t app_log_append(uint8_t type, uint16_t index, uint16_t value_bam
     rec.time_ms = time_ms;
     app_log_encode(&rec, buf);
     st = drv_cat24m01_write(slot_addr(s_used), buf, (uint16_t)APP_LOG_RECORD_BYTES);
-    /* the slot counts as used either way: a failed write may have left a
-     * torn record there, which readers skip */
-    s_used = (uint16_t)(s_used + 1u);
+    /* the sequence number is spent either way: a gap in seq marks a record
+     * that was not stored */
     s_next_seq++;
     if (st != DRV_OK) {
+        /* Not acknowledged: the slot is not counted, the next append writes
+         * the same slot again (over whatever torn bytes this one left), so
+         * no erased slot is ever left below a written one. */
         s_status = APP_LOG_EEPROM_ERROR;
         return s_status;
     }
+    s_used = (uint16_t)(s_used + 1u);
     s_status = (s_used >= APP_LOG_SLOTS) ? APP_LOG_FULL : APP_LOG_OK;
     return APP_LOG_OK;
+}
+
+void app_log_power_up(void)
+{
+    s_marker_pending = true;
+}
+
+bool app_log_marker_pending(void)
+{
+    return s_marker_pending;
+}
+
+app_log_status_t app_log_append_marker(uint32_t time_ms)
+{
+    const app_log_status_t st = app_log_append(APP_LOG_TYPE_POWER_UP, 0u, 0u, time_ms);
+    if (st == APP_LOG_OK) {
+        s_marker_pending = false;
+    }
+    return st;
 }
 
 uint16_t app_log_used(void)
@@ -180,17 +232,17 @@ drv_status_t app_log_erase_step(uint16_t step)
     if (step >= APP_LOG_ERASE_STEPS) {
         return DRV_ERR_RANGE;
     }
-    st = drv_cat24m01_erase(
-        (uint32_t)(APP_LOG_ERASE_STEPS - 1u - step) * APP_LOG_ERASE_STEP_BYTES,
-        (uint16_t)APP_LOG_ERASE_STEP_BYTES);
+    st = drv_cat24m01_erase(APP_LOG_START_ADDR + (uint32_t)(APP_LOG_ERASE_STEPS - 1u - step) *
+                                                     APP_LOG_ERASE_STEP_BYTES,
+                            (uint16_t)APP_LOG_ERASE_STEP_BYTES);
     if (st != DRV_OK) {
         s_status = APP_LOG_EEPROM_ERROR;
         return st;
     }
     if (step == APP_LOG_ERASE_STEPS - 1u) {
         /* every step acknowledged: the log is empty. Not app_log_open: its
-         * 13 slot reads (about 6 ms at 400 kHz) after this step's write
-         * cycle would pass the sample period. */
+         * slot reads after this step's write cycle would pass the sample
+         * period. */
         s_used = 0u;
         s_next_seq = 0u;
         s_status = APP_LOG_OK;
@@ -207,6 +259,8 @@ const char *app_log_type_name(uint8_t type)
         return "gyro_azimuth";
     case APP_LOG_TYPE_TILT:
         return "tilt";
+    case APP_LOG_TYPE_POWER_UP:
+        return "power_up";
     default:
         return "unknown";
     }

@@ -15,13 +15,25 @@
  *   10..13 time, ms since start-up (hal_millis)
  *   14..15 CRC-16/CCITT-FALSE over bytes 0..13
  *
- * Records are appended in slot order from the start of the area; the first
- * slot whose 16 bytes are all 0xFF is the end. A record torn by a power
- * loss during its write is not all 0xFF and fails its CRC: app_log_read_slot
- * says APP_LOG_SLOT_TORN, readers skip it, the log goes on after it and
- * every earlier record stays readable. When the area is full, appends
- * return APP_LOG_FULL and nothing is overwritten; `p` (app_log_erase)
- * empties it.
+ * Records are appended in slot order from the start of the area. An append
+ * counts its slot only once the EEPROM acknowledged the write; a failed
+ * append leaves the slot to the next append, which writes it again, so the
+ * firmware never leaves an erased slot below a written one. The end of the
+ * log is found by a binary search whose probe asks "is any slot of the
+ * APP_LOG_GAP_WINDOW slots from here on written?": a gap of erased slots
+ * shorter than the window (an image written otherwise) is stepped over, lies
+ * inside the used range and is counted by the readers (`o`: gaps_skipped),
+ * and the next append goes after the last written slot, never over one.
+ * A record torn by a power loss during its write is not all 0xFF and fails
+ * its CRC: app_log_read_slot says APP_LOG_SLOT_TORN, readers skip it, the
+ * log goes on after it and every earlier record stays readable. When the
+ * area is full, appends return APP_LOG_FULL and nothing is overwritten; `p`
+ * (app_log_erase_step) empties it.
+ *
+ * Power-up marker: a record of type APP_LOG_TYPE_POWER_UP (index 0, value 0,
+ * time_ms = hal_millis when written) precedes the first measurement record
+ * after each power-up, so that time_ms, which restarts at 0 on each
+ * power-up, can be told apart between runs.
  */
 #ifndef APP_LOG_H
 #define APP_LOG_H
@@ -40,6 +52,12 @@
 #define APP_LOG_TYPE_COMPASS 1u /* complementary-filter azimuth */
 #define APP_LOG_TYPE_GYRO_AZIMUTH 2u /* gyro rectangle integration */
 #define APP_LOG_TYPE_TILT 3u /* tilt from the vertical (2.7) */
+#define APP_LOG_TYPE_POWER_UP 4u /* marker: the device was powered up (time_ms from 0 again) */
+
+/* Slots one probe of the end-of-log search looks at (gaps shorter than this
+ * are stepped over), and slots looked back for the newest sequence number. */
+#define APP_LOG_GAP_WINDOW 16u
+#define APP_LOG_SEQ_LOOKBACK 32u
 
 typedef struct {
     uint8_t type;
@@ -66,31 +84,41 @@ typedef enum {
 void app_log_encode(const app_log_record_t *rec, uint8_t out[APP_LOG_RECORD_BYTES]);
 app_log_slot_t app_log_decode(const uint8_t in[APP_LOG_RECORD_BYTES], app_log_record_t *rec);
 
-/* Find the end of the log (binary search for the first erased slot: slots
- * before it are written, valid or torn) and the next sequence number. */
+/* Find the end of the log (binary search, see above: at most 13 probes of up
+ * to APP_LOG_GAP_WINDOW slot reads) and the next sequence number. */
 drv_status_t app_log_open(void);
+/* Write one record at the end; APP_LOG_OK only when the EEPROM acknowledged
+ * it (then it counts), APP_LOG_EEPROM_ERROR leaves the slot for the next
+ * append, APP_LOG_FULL writes nothing. */
 app_log_status_t app_log_append(uint8_t type, uint16_t index, uint16_t value_bam, uint32_t time_ms);
-/* Slots in use (valid + torn); the next append goes to this slot. */
+/* A power-up happened (app_init): a marker is pending until
+ * app_log_append_marker stores it. */
+void app_log_power_up(void);
+bool app_log_marker_pending(void);
+app_log_status_t app_log_append_marker(uint32_t time_ms);
+/* Slots in use (valid + torn + gaps); the next append goes to this slot. */
 uint16_t app_log_used(void);
 app_log_status_t app_log_status(void);
 app_log_slot_t app_log_read_slot(uint16_t slot, app_log_record_t *rec);
-/* Erase the whole memory (drv_cat24m01_erase_all, acknowledge polling), reopen.
- * Blocks for all 512 page write cycles: not for app_poll (`p` uses the steps below). */
+/* Erase the whole memory, calibration slots included (drv_cat24m01_erase_all,
+ * acknowledge polling), reopen. Blocks for all 512 page write cycles: not
+ * for app_poll (`p` uses the steps below and app_calstore_erase_step). */
 drv_status_t app_log_erase(void);
 
-/* The same erase in APP_LOG_ERASE_STEPS steps of APP_LOG_ERASE_STEP_BYTES,
+/* The log area erased in APP_LOG_ERASE_STEPS steps of APP_LOG_ERASE_STEP_BYTES,
  * one write cycle each, for `p` to run one step per app_poll. A step's bus
  * time: (1 + 2 + 32) bytes * 9 bits = 315 bits, 0.8 ms at the host's
  * 400 kHz and 3.2 ms at the PIC24's 100 kHz, plus the write cycle of up to
  * 5 ms finished by acknowledge polling: under the 10 ms sample period on
  * both (a whole page, 259 bytes, takes 5.8 ms on the bus at 400 kHz alone).
- * Step k erases the k-th part counted from the END of the memory, so the
+ * Step k erases the k-th part of the log area counted from its END, so the
  * log shrinks from its end (what is left is always a valid log: written
- * slots, then erased ones) and the two calibration slots go last. After the
- * last step the log is empty (next sequence number 0, as app_log_open would
- * find; app_log_open after an interrupted erase finds the shorter log). */
+ * slots, then erased ones). The calibration slots are not part of it
+ * (app_calstore_erase_step). After the last step the log is empty (next
+ * sequence number 0, as app_log_open would find; app_log_open after an
+ * interrupted erase finds the shorter log). */
 #define APP_LOG_ERASE_STEP_BYTES 32u
-#define APP_LOG_ERASE_STEPS 4096u /* DRV_CAT24M01_SIZE_BYTES / STEP_BYTES */
+#define APP_LOG_ERASE_STEPS 4080u /* (END - START) / STEP_BYTES */
 drv_status_t app_log_erase_step(uint16_t step);
 const char *app_log_type_name(uint8_t type);
 const char *app_log_status_name(app_log_status_t st);

@@ -66,12 +66,18 @@ void app_measure_stop(void)
     leds_off();
 }
 
-static void rest_sample(void)
+static void rest_sample(uint32_t now_ms)
 {
     drv_iim42652_sample_t s;
     if (drv_iim42652_read(&s) != DRV_OK) {
         s_read_errors++;
         return;
+    }
+    if (app_log_marker_pending() && s_log_status != APP_LOG_FULL) {
+        /* the power-up marker (app_log.h) before the first measurement
+         * record: one write cycle after the IMU's SPI read, tried once per
+         * rest sample until it is stored */
+        s_log_status = app_log_append_marker(now_ms);
     }
     app_imu_gyro_accumulate(&s_gyr_acc, &s); /* (1.8) */
     s_n++;
@@ -185,7 +191,7 @@ void app_measure_poll(bool sample_due, uint32_t now_ms)
         (void)app_modes_update(&s_modes, hal_button_down(), now_ms);
         s_modes.mode = APP_MODE_COMPASS;
         if (sample_due) {
-            rest_sample();
+            rest_sample(now_ms);
         }
         return;
     }

@@ -16,6 +16,7 @@ void app_term_parser_init(app_term_parser_t *p)
     p->nonprintable = false;
     p->bad_byte = 0u;
     p->prev_was_eol = false;
+    p->blanks = 0u;
 }
 
 bool app_term_parser_at_line_start(const app_term_parser_t *p)
@@ -37,11 +38,7 @@ static bool is_space(uint8_t b)
 static app_term_event_t finish_line(app_term_parser_t *p, char *letter)
 {
     app_term_event_t ev = APP_TERM_NONE;
-    /* trailing spaces */
-    while (p->len > 0u && is_space((uint8_t)p->text[p->len - 1u])) {
-        p->len = (uint8_t)(p->len - 1u);
-        p->text[p->len] = '\0';
-    }
+    p->blanks = 0u; /* trailing blanks: never stored, never counted */
     if (p->too_long) {
         ev = APP_TERM_TOO_LONG;
     } else if (p->nonprintable) {
@@ -79,14 +76,26 @@ app_term_event_t app_term_parser_feed(app_term_parser_t *p, uint8_t byte, char *
             p->bad_byte = byte;
         }
     }
-    if (p->len == 0u && is_space(byte)) {
-        return APP_TERM_NONE; /* leading blanks */
+    if (is_space(byte)) {
+        /* leading blanks are dropped; later ones are held back and count
+         * only when something other than a blank follows them (trailing
+         * blanks count as little as leading ones) */
+        if (p->len > 0u && p->blanks < 0xFFu) {
+            p->blanks = (uint8_t)(p->blanks + 1u);
+        }
+        return APP_TERM_NONE;
     }
-    if (p->len >= APP_TERM_LINE_MAX) {
+    if ((uint16_t)p->len + (uint16_t)p->blanks >= (uint16_t)APP_TERM_LINE_MAX) {
         p->too_long = true;
         p->len = 0u;
+        p->blanks = 0u;
         p->text[0] = '\0';
         return APP_TERM_NONE;
+    }
+    while (p->blanks > 0u) {
+        p->text[p->len] = ' ';
+        p->len = (uint8_t)(p->len + 1u);
+        p->blanks = (uint8_t)(p->blanks - 1u);
     }
     p->text[p->len] = (char)byte;
     p->len = (uint8_t)(p->len + 1u);
@@ -193,13 +202,20 @@ void app_terminal_byte(uint8_t byte)
 
 void app_terminal_poll(void)
 {
-    uint8_t buf[APP_TERM_READ_CHUNK];
-    const uint16_t n = hal_usb_cdc_read(buf, (uint16_t)sizeof buf);
     const uint32_t now = hal_millis();
-    uint16_t i;
+    uint16_t n = 0u;
     char letter = '\0';
-    for (i = 0u; i < n && i < (uint16_t)sizeof buf; i++) {
-        app_terminal_byte(buf[i]);
+    /* One byte at a time, and none while a started command has not yet
+     * printed its BEGIN: what follows it (a pasted second command, a stop
+     * letter) waits in the USB buffer, so its answer (the busy error, the
+     * stop) comes after BEGIN. */
+    while (n < APP_TERM_READ_CHUNK && !app_cmd_begin_pending()) {
+        uint8_t byte;
+        if (hal_usb_cdc_read(&byte, 1u) != 1u) {
+            break;
+        }
+        n++;
+        app_terminal_byte(byte);
     }
     if (n > 0u) {
         s_last_byte_ms = now;

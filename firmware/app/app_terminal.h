@@ -4,7 +4,11 @@
  * Input rules (USB CDC, any terminal program or pyserial):
  *   - A command is one letter on a line of its own; a line ends at CR or LF
  *     (CRLF, LFCR and empty lines are ignored). Spaces and tabs around the
- *     letter are ignored.
+ *     letter are ignored and do not count toward APP_TERM_LINE_MAX (blanks
+ *     inside a line do, as one space each).
+ *   - Input is read one byte at a time and not at all while a command that
+ *     has started has not printed its BEGIN yet: an answer to what follows
+ *     (ERR busy, a stop) always comes after that BEGIN.
  *   - Commands: a..p as SYSTEM.md 3.2, plus
  *       s  print the stored calibration (and where the values in use come from)
  *       r  reset the stored calibration (both EEPROM slots invalidated) and use
@@ -49,6 +53,7 @@ typedef struct {
     bool nonprintable;
     uint8_t bad_byte;
     bool prev_was_eol;
+    uint8_t blanks; /* blanks after the text, held back (saturates at 255) */
 } app_term_parser_t;
 
 void app_term_parser_init(app_term_parser_t *p);

@@ -23,10 +23,10 @@ static void test_the_layout_constants_agree(void)
     TEST_ASSERT_EQUAL_UINT32(DRV_CAT24M01_SIZE_BYTES, APP_LOG_END_ADDR);
     TEST_ASSERT_EQUAL_UINT32(0u, DRV_CAT24M01_PAGE_BYTES % APP_LOG_RECORD_BYTES);
     TEST_ASSERT_EQUAL_UINT32(0u, APP_LOG_START_ADDR % DRV_CAT24M01_PAGE_BYTES);
-    /* erase steps: whole records, whole steps per page, the whole memory */
+    /* erase steps: whole records, whole steps per page, the whole log area */
     TEST_ASSERT_EQUAL_UINT32(0u, APP_LOG_ERASE_STEP_BYTES % APP_LOG_RECORD_BYTES);
     TEST_ASSERT_EQUAL_UINT32(0u, DRV_CAT24M01_PAGE_BYTES % APP_LOG_ERASE_STEP_BYTES);
-    TEST_ASSERT_EQUAL_UINT32(DRV_CAT24M01_SIZE_BYTES,
+    TEST_ASSERT_EQUAL_UINT32(APP_LOG_END_ADDR - APP_LOG_START_ADDR,
                              (uint32_t)APP_LOG_ERASE_STEPS * APP_LOG_ERASE_STEP_BYTES);
 }
 
@@ -176,14 +176,18 @@ static void test_stepwise_erase_shrinks_the_log_from_its_end(void)
 {
     /* 40 records in slots 0..39 (0x200..0x47F); a byte of garbage at the top */
     const uint32_t cut = APP_LOG_START_ADDR + 20u * APP_LOG_RECORD_BYTES; /* 0x340 */
-    /* step k erases [(4095 - k) * 32, +32): the step erasing 0x340 is 4095 - 26 */
-    const uint16_t last_step_kept_20 = (uint16_t)(APP_LOG_ERASE_STEPS - 1u - cut / 32u);
+    /* step k erases 0x200 + [(4079 - k) * 32, +32): the step erasing 0x340 is 4079 - 10 */
+    const uint16_t last_step_kept_20 =
+        (uint16_t)(APP_LOG_ERASE_STEPS - 1u - (cut - APP_LOG_START_ADDR) / 32u);
+    uint8_t cal_area[APP_LOG_START_ADDR];
     app_log_record_t rec;
     uint16_t i;
     for (i = 0u; i < 40u; i++) {
         TEST_ASSERT_EQUAL(APP_LOG_OK, app_log_append(APP_LOG_TYPE_COMPASS, i, i, i));
     }
     fake_drv.eeprom[DRV_CAT24M01_SIZE_BYTES - 1u] = 0x00u;
+    memset(fake_drv.eeprom, 0x5A, APP_LOG_START_ADDR); /* stand-in for the calibration slots */
+    memcpy(cal_area, fake_drv.eeprom, sizeof cal_area);
     TEST_ASSERT_EQUAL(DRV_OK, app_log_erase_step(0u));
     TEST_ASSERT_EQUAL_HEX8(0xFFu, fake_drv.eeprom[DRV_CAT24M01_SIZE_BYTES - 1u]);
     for (i = 1u; i <= last_step_kept_20; i++) {
@@ -198,10 +202,13 @@ static void test_stepwise_erase_shrinks_the_log_from_its_end(void)
     for (i = (uint16_t)(last_step_kept_20 + 1u); i < APP_LOG_ERASE_STEPS; i++) {
         TEST_ASSERT_EQUAL(DRV_OK, app_log_erase_step(i));
     }
-    /* the last step reopened the log: empty; every byte erased */
+    /* the last step reopened the log: empty; every byte of the log area
+     * erased, the calibration slots not touched (app_calstore_erase_step) */
     TEST_ASSERT_EQUAL_UINT16(0u, app_log_used());
     TEST_ASSERT_EQUAL(APP_LOG_OK, app_log_status());
-    TEST_ASSERT_EACH_EQUAL_HEX8(0xFFu, fake_drv.eeprom, DRV_CAT24M01_SIZE_BYTES);
+    TEST_ASSERT_EACH_EQUAL_HEX8(0xFFu, &fake_drv.eeprom[APP_LOG_START_ADDR],
+                                APP_LOG_END_ADDR - APP_LOG_START_ADDR);
+    TEST_ASSERT_EQUAL_HEX8_ARRAY(cal_area, fake_drv.eeprom, sizeof cal_area);
     TEST_ASSERT_EQUAL_UINT32(APP_LOG_ERASE_STEPS, fake_drv.eeprom_erase_calls);
     TEST_ASSERT_EQUAL(DRV_ERR_RANGE, app_log_erase_step(APP_LOG_ERASE_STEPS));
     /* the state the last step left is what a fresh open finds */
@@ -217,6 +224,128 @@ static void test_a_failing_erase_step_is_an_eeprom_error(void)
     fake_drv.eeprom_erase_fail_at = 0u;
     TEST_ASSERT_EQUAL(DRV_ERR_TIMEOUT, app_log_erase_step(0u));
     TEST_ASSERT_EQUAL(APP_LOG_EEPROM_ERROR, app_log_status());
+}
+
+/* Write a valid record straight into slot `slot` of the RAM EEPROM. */
+static void put_record(uint16_t slot, uint32_t seq)
+{
+    const app_log_record_t rec = {APP_LOG_TYPE_TILT, (uint16_t)slot, 0u, seq, seq};
+    app_log_encode(&rec, &fake_drv.eeprom[APP_LOG_START_ADDR + (uint32_t)slot * APP_LOG_RECORD_BYTES]);
+}
+
+static void test_a_failed_append_hides_nothing_after_a_restart(void)
+{
+    /* issue: 31 records, one append the EEPROM refuses (NACK, nothing
+     * written), 29 more; a restart must find all 60, and the next record
+     * goes after them */
+    app_log_record_t rec;
+    uint16_t i;
+    uint16_t valid = 0u;
+    uint32_t last_seq = 0u;
+    for (i = 0u; i < 31u; i++) {
+        TEST_ASSERT_EQUAL(APP_LOG_OK, app_log_append(APP_LOG_TYPE_TILT, i, i, i));
+    }
+    fake_drv.eeprom_fail_writes = true;
+    TEST_ASSERT_EQUAL(APP_LOG_EEPROM_ERROR, app_log_append(APP_LOG_TYPE_TILT, 31u, 31u, 31u));
+    fake_drv.eeprom_fail_writes = false;
+    for (i = 32u; i < 61u; i++) {
+        TEST_ASSERT_EQUAL(APP_LOG_OK, app_log_append(APP_LOG_TYPE_TILT, i, i, i));
+    }
+    TEST_ASSERT_EQUAL_UINT16(60u, app_log_used()); /* the failed one took no slot */
+    TEST_ASSERT_EQUAL(DRV_OK, app_log_open());
+    TEST_ASSERT_EQUAL_UINT16(60u, app_log_used());
+    for (i = 0u; i < 60u; i++) {
+        TEST_ASSERT_EQUAL(APP_LOG_SLOT_VALID, app_log_read_slot(i, &rec));
+        TEST_ASSERT_TRUE(i == 0u || rec.seq > last_seq);
+        last_seq = rec.seq;
+        valid++;
+    }
+    TEST_ASSERT_EQUAL_UINT16(60u, valid);
+    /* the record not stored left a gap in the sequence numbers, not in the slots */
+    TEST_ASSERT_EQUAL(APP_LOG_SLOT_VALID, app_log_read_slot(31u, &rec));
+    TEST_ASSERT_EQUAL_UINT32(32u, rec.seq);
+    TEST_ASSERT_EQUAL(APP_LOG_OK, app_log_append(APP_LOG_TYPE_COMPASS, 0u, 0u, 0u));
+    TEST_ASSERT_EQUAL(APP_LOG_SLOT_VALID, app_log_read_slot(60u, &rec));
+    TEST_ASSERT_EQUAL(APP_LOG_TYPE_COMPASS, rec.type);
+    TEST_ASSERT_EQUAL_UINT32(61u, rec.seq); /* 0..60 were spent before the restart */
+}
+
+static void test_a_failed_append_is_written_again_in_the_same_slot(void)
+{
+    app_log_record_t rec;
+    TEST_ASSERT_EQUAL(APP_LOG_OK, app_log_append(APP_LOG_TYPE_TILT, 0u, 0u, 0u));
+    fake_drv.tear_after = 7; /* torn: 7 bytes, then a half-programmed one */
+    TEST_ASSERT_EQUAL(APP_LOG_EEPROM_ERROR, app_log_append(APP_LOG_TYPE_TILT, 1u, 1u, 1u));
+    TEST_ASSERT_EQUAL_UINT16(1u, app_log_used());
+    TEST_ASSERT_EQUAL(APP_LOG_SLOT_TORN, app_log_read_slot(1u, &rec));
+    TEST_ASSERT_EQUAL(APP_LOG_OK, app_log_append(APP_LOG_TYPE_COMPASS, 2u, 2u, 2u));
+    TEST_ASSERT_EQUAL(APP_LOG_SLOT_VALID, app_log_read_slot(1u, &rec)); /* over the torn bytes */
+    TEST_ASSERT_EQUAL(APP_LOG_TYPE_COMPASS, rec.type);
+    TEST_ASSERT_EQUAL_UINT16(2u, app_log_used());
+}
+
+static void test_a_gap_in_an_image_is_stepped_over_and_nothing_is_overwritten(void)
+{
+    /* records in slots 0..14 and 16..20, slot 15 erased: a probe of the
+     * old search (first erased slot) landed on 15 and hid 16..20, and the
+     * next append wrote over slot 16 */
+    uint8_t before[6u * APP_LOG_RECORD_BYTES];
+    app_log_record_t rec;
+    uint16_t i;
+    for (i = 0u; i < 21u; i++) {
+        if (i != 15u) {
+            put_record(i, i);
+        }
+    }
+    memcpy(before, &fake_drv.eeprom[APP_LOG_START_ADDR + 15u * APP_LOG_RECORD_BYTES], sizeof before);
+    TEST_ASSERT_EQUAL(DRV_OK, app_log_open());
+    TEST_ASSERT_EQUAL_UINT16(21u, app_log_used());
+    TEST_ASSERT_EQUAL(APP_LOG_SLOT_ERASED, app_log_read_slot(15u, &rec));
+    TEST_ASSERT_EQUAL(APP_LOG_OK, app_log_append(APP_LOG_TYPE_COMPASS, 0u, 0u, 0u));
+    TEST_ASSERT_EQUAL_HEX8_ARRAY(before, &fake_drv.eeprom[APP_LOG_START_ADDR + 15u * APP_LOG_RECORD_BYTES],
+                                 sizeof before);
+    TEST_ASSERT_EQUAL(APP_LOG_SLOT_VALID, app_log_read_slot(21u, &rec));
+    TEST_ASSERT_EQUAL_UINT32(21u, rec.seq);
+}
+
+static void test_gaps_up_to_the_window_anywhere_are_stepped_over(void)
+{
+    /* for every gap length below the window and many positions, the end is
+     * found after the last written slot */
+    uint16_t len;
+    uint16_t at;
+    for (len = 1u; len < APP_LOG_GAP_WINDOW; len++) {
+        for (at = 1u; at < 200u; at = (uint16_t)(at + 7u)) {
+            const uint16_t end = (uint16_t)(at + len + 3u);
+            uint16_t i;
+            memset(fake_drv.eeprom, 0xFF, sizeof fake_drv.eeprom);
+            for (i = 0u; i < end; i++) {
+                if (i < at || i >= at + len) {
+                    put_record(i, i);
+                }
+            }
+            TEST_ASSERT_EQUAL(DRV_OK, app_log_open());
+            TEST_ASSERT_EQUAL_UINT16(end, app_log_used());
+        }
+    }
+}
+
+static void test_the_power_up_marker_is_a_record_type(void)
+{
+    app_log_record_t rec;
+    app_log_power_up();
+    TEST_ASSERT_TRUE(app_log_marker_pending());
+    fake_drv.eeprom_fail_writes = true;
+    TEST_ASSERT_EQUAL(APP_LOG_EEPROM_ERROR, app_log_append_marker(12u));
+    TEST_ASSERT_TRUE(app_log_marker_pending()); /* still to be written */
+    fake_drv.eeprom_fail_writes = false;
+    TEST_ASSERT_EQUAL(APP_LOG_OK, app_log_append_marker(13u));
+    TEST_ASSERT_FALSE(app_log_marker_pending());
+    TEST_ASSERT_EQUAL(APP_LOG_SLOT_VALID, app_log_read_slot(0u, &rec));
+    TEST_ASSERT_EQUAL(APP_LOG_TYPE_POWER_UP, rec.type);
+    TEST_ASSERT_EQUAL_UINT32(13u, rec.time_ms);
+    TEST_ASSERT_EQUAL_STRING("power_up", app_log_type_name(APP_LOG_TYPE_POWER_UP));
+    TEST_ASSERT_EQUAL_STRING("unknown", app_log_type_name(5u));
 }
 
 static void test_an_eeprom_that_does_not_answer_is_an_error(void)
@@ -241,5 +370,10 @@ int main(void)
     RUN_TEST(test_stepwise_erase_shrinks_the_log_from_its_end);
     RUN_TEST(test_a_failing_erase_step_is_an_eeprom_error);
     RUN_TEST(test_an_eeprom_that_does_not_answer_is_an_error);
+    RUN_TEST(test_a_failed_append_hides_nothing_after_a_restart);
+    RUN_TEST(test_a_failed_append_is_written_again_in_the_same_slot);
+    RUN_TEST(test_a_gap_in_an_image_is_stepped_over_and_nothing_is_overwritten);
+    RUN_TEST(test_gaps_up_to_the_window_anywhere_are_stepped_over);
+    RUN_TEST(test_the_power_up_marker_is_a_record_type);
     return UNITY_END();
 }

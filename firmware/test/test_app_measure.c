@@ -71,7 +71,7 @@ static void test_start_up_calibrates_the_gyro_at_rest_with_a_blinking_green_led(
     harness_run(499u);
     TEST_ASSERT_EQUAL(APP_MEASURE_REST_CAL, app_measure_phase());
     TEST_ASSERT_TRUE(fake_hal.led_on_count[HAL_LED_GREEN] >= 5u); /* blinks */
-    TEST_ASSERT_EQUAL_UINT32(0u, app_log_used()); /* nothing logged yet */
+    TEST_ASSERT_EQUAL_UINT32(1u, app_log_used()); /* the power-up marker only */
     harness_run(1u);
     TEST_ASSERT_EQUAL(APP_MEASURE_RUN, app_measure_phase());
     g = app_measure_gyro_offsets();
@@ -90,12 +90,12 @@ static void test_the_compass_logs_every_tenth_sample_value(void)
     uint16_t k;
     harness_run(500u); /* rest calibration */
     harness_run(100u);
-    TEST_ASSERT_EQUAL_UINT16(10u, app_log_used());
+    TEST_ASSERT_EQUAL_UINT16(11u, app_log_used()); /* the marker, then 10 records */
     for (k = 0u; k < 10u; k++) {
-        TEST_ASSERT_EQUAL(APP_LOG_SLOT_VALID, app_log_read_slot(k, &rec));
+        TEST_ASSERT_EQUAL(APP_LOG_SLOT_VALID, app_log_read_slot((uint16_t)(k + 1u), &rec));
         TEST_ASSERT_EQUAL(APP_LOG_TYPE_COMPASS, rec.type);
         TEST_ASSERT_EQUAL_UINT16((uint16_t)(k * APP_LOG_DECIMATION), rec.index);
-        TEST_ASSERT_EQUAL_UINT32(k, rec.seq);
+        TEST_ASSERT_EQUAL_UINT32(k + 1u, rec.seq);
         /* gyro at its offsets: the filter sits on the magnetometer azimuth */
         H_NEAR(0.0, tm_angle_diff(bam_deg(rec.value_bam), expect), 0.05);
     }
@@ -155,15 +155,45 @@ static void test_a_full_log_stops_logging_but_not_measuring(void)
 static void test_records_logged_on_battery_are_printed_by_o_over_usb(void)
 {
     const char *out;
-    harness_run(600u); /* rest + 100 compass samples: 10 records */
+    harness_run(600u); /* rest + 100 compass samples: the marker and 10 records */
     fake_hal.usb_attached = true;
     harness_run(3u);
     TEST_ASSERT_EQUAL(APP_STATE_TERMINAL, app_state());
     out = harness_command("o\n", 'o');
     TEST_ASSERT_NOT_NULL(out);
-    TEST_ASSERT_EQUAL_UINT32(10u, harness_count_rows(out));
-    TEST_ASSERT_NOT_NULL(strstr(out, "\r\n0,0,compass,0,"));
-    TEST_ASSERT_NOT_NULL(strstr(out, "\r\n9,9,compass,90,"));
+    TEST_ASSERT_EQUAL_UINT32(11u, harness_count_rows(out));
+    /* the marker: written at the first rest sample, 10 ms after app_init at 5 ms */
+    TEST_ASSERT_NOT_NULL(strstr(out, "\r\n0,0,power_up,,,15\r\n"));
+    TEST_ASSERT_NOT_NULL(strstr(out, "\r\n1,1,compass,0,"));
+    TEST_ASSERT_NOT_NULL(strstr(out, "\r\n10,10,compass,90,"));
+}
+
+static void test_each_power_up_writes_one_marker_before_its_records(void)
+{
+    app_log_record_t rec;
+    uint16_t k;
+    uint16_t markers = 0u;
+    harness_run(520u); /* marker + 2 records */
+    harness_power_cycle(false); /* time_ms from 0 again */
+    harness_run(520u); /* marker + 2 records */
+    TEST_ASSERT_EQUAL_UINT16(6u, app_log_used());
+    for (k = 0u; k < 6u; k++) {
+        TEST_ASSERT_EQUAL(APP_LOG_SLOT_VALID, app_log_read_slot(k, &rec));
+        TEST_ASSERT_EQUAL_UINT32(k, rec.seq);
+        if (rec.type == APP_LOG_TYPE_POWER_UP) {
+            markers++;
+            TEST_ASSERT_TRUE(k == 0u || k == 3u);
+        }
+    }
+    TEST_ASSERT_EQUAL_UINT16(2u, markers);
+    /* a USB plug-in and out is no power-up: no second marker */
+    fake_hal.usb_attached = true;
+    harness_run(3u);
+    fake_hal.usb_attached = false;
+    harness_run(520u);
+    TEST_ASSERT_EQUAL_UINT16(8u, app_log_used());
+    TEST_ASSERT_EQUAL(APP_LOG_SLOT_VALID, app_log_read_slot(6u, &rec));
+    TEST_ASSERT_EQUAL(APP_LOG_TYPE_COMPASS, rec.type);
 }
 
 int main(void)
@@ -174,5 +204,6 @@ int main(void)
     RUN_TEST(test_the_button_cycles_the_modes_with_their_leds_and_record_types);
     RUN_TEST(test_a_full_log_stops_logging_but_not_measuring);
     RUN_TEST(test_records_logged_on_battery_are_printed_by_o_over_usb);
+    RUN_TEST(test_each_power_up_writes_one_marker_before_its_records);
     return UNITY_END();
 }

@@ -106,6 +106,14 @@ void hal_host_fault_clear(hal_host_device_t dev);
 hal_host_fault_t hal_host_fault_get(hal_host_device_t dev);
 /* Bytes of the page that reach the array when HAL_HOST_FAULT_POWER_LOSS hits. */
 void hal_host_eeprom_power_loss_bytes(uint16_t bytes);
+/* Power loss after `bytes` more data bytes reach the array, counted over
+ * any number of write cycles (0: the next write commits nothing); the part is
+ * then dead until hal_host_eeprom_power_restore (or a fault clear). */
+void hal_host_eeprom_power_loss_after(uint32_t bytes);
+/* Power back: the budget off, the part answering, bus state reset (the array persists). */
+void hal_host_eeprom_power_restore(void);
+/* True once a power loss has cut the part off. */
+bool hal_host_eeprom_dead(void);
 const char *hal_host_device_name(hal_host_device_t dev);
 const char *hal_host_fault_name(hal_host_fault_t fault);
 /* Parse "imu", "mmc", "bm", "eeprom" / "nack", "wrong_id", "stuck",

@@ -11,6 +11,11 @@
  * cycle; reads are sequential from the pointer over the whole array.
  * Power loss (HAL_HOST_FAULT_POWER_LOSS): the next write cycle commits only
  * its first N data bytes, then the part NACKs until the fault is cleared.
+ * Power loss after a byte budget (hal_host_eeprom_power_loss_after): write
+ * cycles commit whole while the budget lasts; the cycle that uses it up
+ * commits only the bytes left in it and the part is dead (NACKs) until the
+ * fault is cleared, so a cut can fall after any single byte of a sequence
+ * of write cycles (firmware/test/test_powerloss.c).
  * Backing file: every committed page is written through.
  */
 #define _POSIX_C_SOURCE 200809L
@@ -25,6 +30,8 @@ static uint32_t s_ptr;
 static uint64_t s_busy_until;
 static bool s_dead;
 static uint16_t s_loss_bytes;
+static bool s_budget_on;
+static uint32_t s_budget;
 static FILE *s_file;
 static uint32_t s_cycles;
 static uint32_t s_busy_nacks;
@@ -45,6 +52,25 @@ void sim_eeprom_reset_bus(void)
 void sim_eeprom_fault_cleared(void)
 {
     s_dead = false; /* power restored */
+    s_budget_on = false;
+}
+
+void hal_host_eeprom_power_loss_after(uint32_t bytes)
+{
+    s_budget_on = true;
+    s_budget = bytes;
+    s_dead = false;
+}
+
+void hal_host_eeprom_power_restore(void)
+{
+    sim_eeprom_fault_cleared();
+    sim_eeprom_reset_bus();
+}
+
+bool hal_host_eeprom_dead(void)
+{
+    return s_dead;
 }
 
 void hal_host_eeprom_power_loss_bytes(uint16_t bytes)
@@ -148,6 +174,7 @@ void sim_eeprom_wipe(void)
     memset(s_mem, 0xFF, sizeof s_mem);
     hal_host_eeprom_stats_clear();
     s_loss_bytes = 0U;
+    s_budget_on = false;
     sim_eeprom_reset_bus();
 }
 
@@ -173,6 +200,13 @@ hal_status_t sim_eeprom_i2c(uint64_t start, uint64_t end, uint8_t addr7, const u
         if (sim_fault(HAL_HOST_DEV_EEPROM) == HAL_HOST_FAULT_POWER_LOSS) {
             commit = s_loss_bytes < n ? s_loss_bytes : n;
             s_dead = true;
+        }
+        if (s_budget_on) {
+            if (s_budget <= (uint32_t)commit) {
+                commit = (uint16_t)s_budget;
+                s_dead = true; /* the cut: this cycle ends after the budget's last byte */
+            }
+            s_budget -= commit;
         }
         for (i = 0U; i < commit; i++) {
             s_mem[base + ((off + i) & (SIM_EEPROM_PAGE - 1U))] = w[2U + i];
