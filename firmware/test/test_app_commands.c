@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "app.h"
+#include "app_calstore.h"
 #include "app_harness.h"
 #include "app_log.h"
 #include "fake_drivers.h"
@@ -477,19 +478,51 @@ static void test_o_prints_every_record_and_skips_a_torn_one(void)
         TEST_ASSERT_EQUAL(APP_LOG_OK, app_log_append(APP_LOG_TYPE_TILT, (uint16_t)(i * 10u),
                                                      (uint16_t)(i * 1024u), 1000u + i));
     }
-    fake_drv.tear_after = 5;
+    fake_drv.tear_after = 5; /* power lost during the 21st record */
     (void)app_log_append(APP_LOG_TYPE_TILT, 200u, 0u, 0u);
+    harness_power_cycle(true);
+    harness_run(3u);
     TEST_ASSERT_EQUAL(APP_LOG_OK, app_log_append(APP_LOG_TYPE_COMPASS, 0u, 32768u, 7u));
+    TEST_ASSERT_EQUAL(APP_LOG_OK, app_log_append(APP_LOG_TYPE_POWER_UP, 0u, 0u, 9u));
     out = harness_command("o\n", 'o');
     TEST_ASSERT_NOT_NULL(out);
-    TEST_ASSERT_NOT_NULL(strstr(out, "BEGIN o log_read slots_used=22\r\nslot,seq,type,index,value_deg,time_ms\r\n"));
-    TEST_ASSERT_EQUAL_UINT32(21u, harness_count_rows(out));
-    assert_value(out, "records", "21");
+    TEST_ASSERT_NOT_NULL(strstr(out, "BEGIN o log_read slots_used=23\r\nslot,seq,type,index,value_deg,time_ms\r\n"));
+    TEST_ASSERT_EQUAL_UINT32(22u, harness_count_rows(out));
+    assert_value(out, "records", "22");
     assert_value(out, "torn_skipped", "1");
+    assert_value(out, "gaps_skipped", "0");
     assert_value(out, "log_status", "ok");
     /* record 3: 3 * 1024 / 65536 * 360 = 16.875 deg -> 16.88 */
     TEST_ASSERT_NOT_NULL(strstr(out, "\r\n3,3,tilt,30,16.88,1003\r\n"));
     TEST_ASSERT_NOT_NULL(strstr(out, "\r\n21,21,compass,0,180.00,7\r\n"));
+    /* the torn record spent a sequence number (seq >= slot after a restart);
+     * a power-up marker has no index, no value */
+    TEST_ASSERT_NOT_NULL(strstr(out, "\r\n22,22,power_up,,,9\r\n"));
+}
+
+static void test_o_skips_and_counts_a_gap_and_the_next_record_goes_after_it(void)
+{
+    /* an image with slot 15 erased between records (a failed write of an
+     * earlier firmware): the start-up search must not stop there */
+    const char *out;
+    uint16_t i;
+    for (i = 0u; i < 21u; i++) {
+        const app_log_record_t rec = {APP_LOG_TYPE_TILT, i, 0u, i, i};
+        if (i != 15u) {
+            app_log_encode(&rec, &fake_drv.eeprom[APP_LOG_START_ADDR + (uint32_t)i * APP_LOG_RECORD_BYTES]);
+        }
+    }
+    harness_power_cycle(true);
+    TEST_ASSERT_TRUE(harness_run_until("INFO log slots_used=21 status=ok", 5u));
+    TEST_ASSERT_EQUAL(APP_LOG_OK, app_log_append(APP_LOG_TYPE_COMPASS, 0u, 0u, 0u));
+    out = harness_command("o\n", 'o');
+    TEST_ASSERT_NOT_NULL(out);
+    assert_value(out, "records", "21");
+    assert_value(out, "gaps_skipped", "1");
+    assert_value(out, "torn_skipped", "0");
+    TEST_ASSERT_NOT_NULL(strstr(out, "\r\n16,16,tilt,16,0.00,16\r\n"));
+    TEST_ASSERT_NOT_NULL(strstr(out, "\r\n20,20,tilt,20,0.00,20\r\n"));
+    TEST_ASSERT_NOT_NULL(strstr(out, "\r\n21,21,compass,0,0.00,0\r\n"));
 }
 
 /* run until the output holds needle, counting the passes with the red LED on */
@@ -525,7 +558,7 @@ static void test_p_erases_everything_step_by_step_and_writes_the_calibration_bac
     fake_hal_clear_output();
     fake_hal_send("p\n");
     TEST_ASSERT_TRUE(run_counting_red("BEGIN p eeprom_erase pages=512\r\n", 5u, &red));
-    /* one erase write cycle per pass: the first pass erased the last 32 bytes */
+    /* one write cycle per pass: the first pass erased the last 32 bytes */
     harness_run(1u);
     TEST_ASSERT_TRUE(fake_hal.led[HAL_LED_RED]);
     TEST_ASSERT_EQUAL_UINT32(1u, fake_drv.eeprom_erase_calls);
@@ -538,9 +571,11 @@ static void test_p_erases_everything_step_by_step_and_writes_the_calibration_bac
     out = fake_hal_output();
     TEST_ASSERT_FALSE(fake_hal.led[HAL_LED_RED]);
     TEST_ASSERT_NULL(strstr(out, "BEGIN s"));
-    /* 4096 steps of 32 bytes, each in a pass of its own with the LED on */
-    TEST_ASSERT_EQUAL_UINT32(APP_LOG_ERASE_STEPS, fake_drv.eeprom_erase_calls);
-    TEST_ASSERT_TRUE(red >= APP_LOG_ERASE_STEPS - 1u);
+    /* 4080 log steps of 32 bytes, the calibration written into slot B and
+     * read back, slot A's page in 8 steps: each in a pass of its own with
+     * the LED on */
+    TEST_ASSERT_EQUAL_UINT32(APP_LOG_ERASE_STEPS + 8u, fake_drv.eeprom_erase_calls);
+    TEST_ASSERT_TRUE(red >= APP_LOG_ERASE_STEPS + 10u - 1u);
     TEST_ASSERT_EQUAL_UINT32(0u, fake_drv.eeprom_erases); /* not the blocking erase_all */
     /* progress every 64 pages, then the results */
     for (k = 64u; k < 512u; k += 64u) {
@@ -550,8 +585,11 @@ static void test_p_erases_everything_step_by_step_and_writes_the_calibration_bac
     }
     assert_value(out, "erase", "ok");
     TEST_ASSERT_NOT_NULL(strstr(out, "erase=ok\r\nerased_pages=512\r\ncalibration_rewritten=yes\r\nEND p\r\n"));
-    /* everything but the calibration block written back is erased */
+    /* everything but the calibration block written back (slot B) is erased */
     TEST_ASSERT_EACH_EQUAL_HEX8(0xFFu, &fake_drv.eeprom[0x200], DRV_CAT24M01_SIZE_BYTES - 0x200u);
+    TEST_ASSERT_EACH_EQUAL_HEX8(0xFFu, &fake_drv.eeprom[0x000], 0x100u);
+    TEST_ASSERT_EACH_EQUAL_HEX8(0xFFu, &fake_drv.eeprom[0x100u + APP_CAL_BLOCK_BYTES],
+                                0x100u - APP_CAL_BLOCK_BYTES);
     out = harness_command("o\n", 'o');
     assert_value(out, "records", "0");
     assert_value(out, "slots_used", "0");
@@ -583,7 +621,7 @@ static void test_a_failed_erase_step_ends_p_with_the_error(void)
 
 static void test_usb_gone_during_p_leaves_a_shorter_valid_log(void)
 {
-    /* 40 records in slots 0..39; erase step k clears [(4095 - k) * 32, +32),
+    /* 40 records in slots 0..39; erase step k clears 0x200 + [(4079 - k) * 32, +32),
      * so after 4070 steps (k = 0..4069) slots 20..39 are gone, 0..19 kept */
     uint16_t i;
     TEST_ASSERT_NOT_NULL(harness_command("k\n", 'k'));
@@ -606,6 +644,120 @@ static void test_usb_gone_during_p_leaves_a_shorter_valid_log(void)
     TEST_ASSERT_TRUE(harness_run_until("INFO calibration loaded from eeprom", 5u));
 }
 
+/* Two stored generations with different accel z offsets: slot A gen 1
+ * (76, older), slot B gen 2 (50, in use). */
+static void store_two_generations(void)
+{
+    TEST_ASSERT_NOT_NULL(harness_command("k\n", 'k'));
+    g_acc[2] = 16384 + 50;
+    TEST_ASSERT_NOT_NULL(harness_command("k\n", 'k'));
+    g_acc[2] = 16384 + 76;
+}
+
+static uint32_t eeprom_ops(void)
+{
+    return fake_drv.eeprom_erase_calls + fake_drv.eeprom_writes;
+}
+
+/* After a restart: the calibration in use before (accel z 50), from the EEPROM. */
+static void assert_calibration_in_use_loaded(uint32_t cut)
+{
+    char msg[64];
+    const char *out;
+    (void)snprintf(msg, sizeof msg, "cut after %lu write cycles of p", (unsigned long)cut);
+    TEST_ASSERT_TRUE_MESSAGE(harness_run_until("INFO calibration loaded from eeprom", 5u), msg);
+    out = harness_command("s\n", 's');
+    TEST_ASSERT_NOT_NULL_MESSAGE(out, msg);
+    TEST_ASSERT_NOT_NULL_MESSAGE(strstr(out, "\r\naccel_offset_z=50.00\r\n"), msg);
+}
+
+static void test_a_cut_at_any_pass_of_p_keeps_the_calibration_in_use(void)
+{
+    /* power lost after each pass of the last ones of `p` (the calibration
+     * part: log erased, calibration written and read back, the old slot's
+     * page erased): a restart loads the calibration in use, never the older
+     * generation nor the defaults */
+    uint32_t extra;
+    for (extra = 0u; extra < 16u; extra++) {
+        uint32_t ops0;
+        uint32_t i;
+        setUp(); /* fresh EEPROM and fakes */
+        store_two_generations();
+        ops0 = eeprom_ops();
+        fake_hal_clear_output();
+        fake_hal_send("p\n");
+        for (i = 0u; i < 6000u && eeprom_ops() - ops0 < APP_LOG_ERASE_STEPS - 4u; i++) {
+            harness_run(1u);
+        }
+        for (i = 0u; i < extra; i++) {
+            harness_run(1u);
+        }
+        ops0 = eeprom_ops() - ops0;
+        harness_power_cycle(true);
+        assert_calibration_in_use_loaded(ops0);
+    }
+}
+
+static void test_r_writes_one_slot_per_pass_the_older_first(void)
+{
+    uint32_t w;
+    uint32_t n;
+    uint32_t most = 0u;
+    store_two_generations();
+    fake_hal_clear_output();
+    fake_hal_send("r\n");
+    for (n = 0u; n < 10u && strstr(fake_hal_output(), "END r") == NULL; n++) {
+        w = fake_drv.eeprom_writes;
+        harness_run(1u);
+        if (fake_drv.eeprom_writes - w > most) {
+            most = fake_drv.eeprom_writes - w;
+        }
+    }
+    TEST_ASSERT_NOT_NULL(strstr(fake_hal_output(), "reset=ok\r\ncalibration_source=defaults_none_stored\r\nEND r\r\n"));
+    TEST_ASSERT_EQUAL_UINT32(1u, most); /* one write cycle per app_poll */
+    /* a cut after r's first write: the calibration in use, not the older one */
+    store_two_generations();
+    fake_hal_clear_output();
+    fake_hal_send("r\n");
+    w = fake_drv.eeprom_writes;
+    for (n = 0u; n < 10u && fake_drv.eeprom_writes == w; n++) {
+        harness_run(1u);
+    }
+    TEST_ASSERT_EQUAL_UINT32(w + 1u, fake_drv.eeprom_writes);
+    harness_power_cycle(true);
+    assert_calibration_in_use_loaded(1u);
+}
+
+static void test_a_failed_reset_keeps_the_calibration_in_use(void)
+{
+    const char *out;
+    store_two_generations();
+    fake_drv.eeprom_fail_writes = true;
+    out = harness_command("r\n", 'r');
+    TEST_ASSERT_NOT_NULL(out);
+    assert_value(out, "reset", "DRV_ERR_BUS");
+    assert_value(out, "calibration_source", "eeprom");
+    fake_drv.eeprom_fail_writes = false;
+    out = harness_command("s\n", 's');
+    assert_value(out, "accel_offset_z", "50.00");
+}
+
+static void test_pasted_commands_get_the_busy_error_after_the_begin(void)
+{
+    const char *out;
+    const char *begin;
+    const char *busy;
+    fake_hal_clear_output();
+    fake_hal_send("k\nl\n");
+    TEST_ASSERT_TRUE(harness_run_until("END k\r\n", 2000u));
+    out = fake_hal_output();
+    begin = strstr(out, "BEGIN k");
+    busy = strstr(out, "ERR busy: 'l' ignored while 'k' runs");
+    TEST_ASSERT_NOT_NULL(begin);
+    TEST_ASSERT_NOT_NULL(busy);
+    TEST_ASSERT_TRUE(begin < busy);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -626,6 +778,11 @@ int main(void)
     RUN_TEST(test_o_prints_every_record_and_skips_a_torn_one);
     RUN_TEST(test_p_erases_everything_step_by_step_and_writes_the_calibration_back);
     RUN_TEST(test_a_failed_erase_step_ends_p_with_the_error);
+    RUN_TEST(test_o_skips_and_counts_a_gap_and_the_next_record_goes_after_it);
+    RUN_TEST(test_a_cut_at_any_pass_of_p_keeps_the_calibration_in_use);
+    RUN_TEST(test_r_writes_one_slot_per_pass_the_older_first);
+    RUN_TEST(test_a_failed_reset_keeps_the_calibration_in_use);
+    RUN_TEST(test_pasted_commands_get_the_busy_error_after_the_begin);
     RUN_TEST(test_usb_gone_during_p_leaves_a_shorter_valid_log);
     return UNITY_END();
 }

@@ -126,6 +126,44 @@ static void test_parser_exactly_the_maximum_length_is_not_too_long(void)
     TEST_ASSERT_EQUAL(APP_TERM_MALFORMED, feed_all(&p, line, &got));
 }
 
+static void test_parser_trailing_blanks_count_as_little_as_leading_ones(void)
+{
+    app_term_parser_t p;
+    char got = '\0';
+    char line[128];
+    app_term_parser_init(&p);
+    /* a letter, then 40 blanks (spaces and tabs), then the line end: the command */
+    (void)snprintf(line, sizeof line, "k%40s\r\n", "");
+    line[7] = '\t';
+    TEST_ASSERT_EQUAL(APP_TERM_COMMAND, feed_all(&p, line, &got));
+    TEST_ASSERT_EQUAL_CHAR('k', got);
+    /* both sides at once */
+    (void)snprintf(line, sizeof line, "%40sl%40s\n", "", "");
+    TEST_ASSERT_EQUAL(APP_TERM_COMMAND, feed_all(&p, line, &got));
+    TEST_ASSERT_EQUAL_CHAR('l', got);
+    /* 31 characters + blanks: malformed, not too long; the text has no tail */
+    (void)snprintf(line, sizeof line, "%s%50s\n", "abcdefghijklmnopqrstuvwxyz01234", "");
+    TEST_ASSERT_EQUAL(APP_TERM_MALFORMED, feed_all(&p, line, &got));
+    TEST_ASSERT_EQUAL_STRING("abcdefghijklmnopqrstuvwxyz01234", p.text);
+    app_term_parser_init(&p);
+    /* blanks inside a line still count: 1 + 31 + 1 = 33 bytes is too long */
+    (void)snprintf(line, sizeof line, "a%31sb\n", "");
+    TEST_ASSERT_EQUAL(APP_TERM_TOO_LONG, feed_all(&p, line, &got));
+    /* 1 + 30 + 1 = 32 is not, and keeps its inner blanks */
+    (void)snprintf(line, sizeof line, "a%30sb\n", "");
+    TEST_ASSERT_EQUAL(APP_TERM_MALFORMED, feed_all(&p, line, &got));
+    TEST_ASSERT_EQUAL_UINT8(32u, p.len);
+}
+
+static void test_a_letter_with_trailing_blanks_runs_over_usb(void)
+{
+    char line[64];
+    (void)snprintf(line, sizeof line, "s%40s\r\n", "");
+    fake_hal_send(line);
+    TEST_ASSERT_TRUE(harness_run_until("END s\r\n", 20u));
+    TEST_ASSERT_NULL(strstr(fake_hal_output(), "ERR"));
+}
+
 static uint32_t g_lcg = 12345u;
 static uint8_t noise_byte(void)
 {
@@ -385,6 +423,8 @@ int main(void)
     RUN_TEST(test_parser_nonprintable_bytes_are_reported);
     RUN_TEST(test_parser_an_overlong_line_is_cut_and_the_next_line_works);
     RUN_TEST(test_parser_exactly_the_maximum_length_is_not_too_long);
+    RUN_TEST(test_parser_trailing_blanks_count_as_little_as_leading_ones);
+    RUN_TEST(test_a_letter_with_trailing_blanks_runs_over_usb);
     RUN_TEST(test_parser_binary_noise_never_overflows);
     RUN_TEST(test_start_up_banner_names_the_parts_and_the_calibration_source);
     RUN_TEST(test_a_part_that_fails_init_is_named_in_the_banner);
