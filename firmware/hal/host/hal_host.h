@@ -135,6 +135,7 @@ uint8_t *hal_host_eeprom_array(void);
 uint32_t hal_host_eeprom_write_cycles(void);
 uint32_t hal_host_eeprom_busy_nacks(void); /* address NACKs while a write cycle ran */
 uint16_t hal_host_eeprom_last_write_bytes(void); /* data bytes of the last page write */
+uint32_t hal_host_eeprom_bytes_committed(void); /* data bytes written into the array */
 void hal_host_eeprom_stats_clear(void);
 
 /* --- pins, ADC, power -------------------------------------------------------------- */

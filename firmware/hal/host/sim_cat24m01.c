@@ -36,6 +36,7 @@ static FILE *s_file;
 static uint32_t s_cycles;
 static uint32_t s_busy_nacks;
 static uint16_t s_last_bytes;
+static uint32_t s_bytes_committed;
 
 bool sim_eeprom_claims(uint8_t addr7)
 {
@@ -93,6 +94,11 @@ uint32_t hal_host_eeprom_busy_nacks(void)
     return s_busy_nacks;
 }
 
+uint32_t hal_host_eeprom_bytes_committed(void)
+{
+    return s_bytes_committed;
+}
+
 uint16_t hal_host_eeprom_last_write_bytes(void)
 {
     return s_last_bytes;
@@ -103,6 +109,7 @@ void hal_host_eeprom_stats_clear(void)
     s_cycles = 0U;
     s_busy_nacks = 0U;
     s_last_bytes = 0U;
+    s_bytes_committed = 0U;
 }
 
 static void write_through(uint32_t page_base)
@@ -211,6 +218,7 @@ hal_status_t sim_eeprom_i2c(uint64_t start, uint64_t end, uint8_t addr7, const u
         for (i = 0U; i < commit; i++) {
             s_mem[base + ((off + i) & (SIM_EEPROM_PAGE - 1U))] = w[2U + i];
         }
+        s_bytes_committed += commit;
         write_through(base);
         s_ptr = base + ((off + n) & (SIM_EEPROM_PAGE - 1U));
         s_cycles++;
