@@ -653,3 +653,105 @@ def test_power_lost_during_a_log_write_leaves_the_earlier_records(device, scenar
     assert len(rows) >= 19 and r["records"] == len(rows)
     seqs = [int(x[1]) for x in rows]
     assert seqs == list(range(seqs[0], seqs[0] + len(seqs)))
+
+
+def test_realtime_paces_by_the_clock_while_control_commands_arrive(device, scenarios, tmp_path):
+    """--realtime holds simulated time to the wall clock even while control
+    commands arrive as fast as they are answered (here `status`, during a
+    `p`): a wait that ended on any input ran the simulation unpaced (17 s
+    simulated in 3 s of wall time)."""
+    dev = Device(device, scenarios["flat"], tmp_path / "e.bin", "--realtime")
+    try:
+        dev.banner()
+        dev.tty.write(b"p\n")
+        t0, w0 = _status(dev)["t_ms"], time.monotonic()
+        n = 0
+        while time.monotonic() - w0 < 1.5:
+            _status(dev)
+            n += 1
+        t1, w1 = _status(dev)["t_ms"], time.monotonic()
+        sim_s, wall_s = (t1 - t0) / 1000.0, w1 - w0
+        assert n > 100, n  # the control traffic really was there
+        assert sim_s <= wall_s * 1.1 + 0.05, (sim_s, wall_s, n)
+        assert sim_s >= wall_s * 0.5, (sim_s, wall_s, n)  # and time did go on
+    finally:
+        dev.power_off()
+
+
+def test_r_resets_one_slot_per_pass_within_a_sample_period(device, scenarios, tmp_path):
+    """`r` invalidates the two calibration slots in two passes (one write
+    cycle each, the slot not in use first): no app_poll passes 10 ms (both in
+    one pass took 10.39 ms). Stored twice first, so that both slots hold a
+    block."""
+    dev = Device(device, scenarios["flat"], tmp_path / "e.bin")
+    try:
+        dev.banner()
+        for _ in range(2):
+            k = dev.command("k")
+            assert "stored=yes" in k, k[-6:]
+        dev.control("status_reset")
+        r = dev.command("r")
+        assert r[-3:] == ["reset=ok", "calibration_source=defaults_none_stored", "END r"], r
+        assert 0 < _max_poll_us(dev.control("status")) <= 10000
+        s = results(dev.command("s"))
+        assert s["generation"] == 0, s
+    finally:
+        dev.power_off()
+
+
+def test_pasted_commands_answer_busy_after_the_begin(device, scenarios, tmp_path):
+    """`k` and `l` pasted at once: BEGIN k comes first, then the busy error
+    for `l` (the input waits until the running command's BEGIN is out); a
+    letter with trailing blanks past the 32-byte limit still runs."""
+    dev = Device(device, scenarios["flat"], tmp_path / "e.bin")
+    try:
+        dev.banner()
+        dev.tty.write(b"k\nl\n")
+        lines = []
+        while not lines or lines[-1] != "END k":
+            lines.append(dev.line())
+        assert lines[0].startswith("BEGIN k"), lines[:3]
+        assert "ERR busy: 'l' ignored while 'k' runs" in lines[1:], lines[:3]
+        dev.tty.write(b"s" + b" " * 40 + b"\r\n")
+        first = dev.line()
+        assert first == "BEGIN s calibration_print", first
+    finally:
+        dev.power_off()
+
+
+def test_a_failed_log_write_hides_no_record_after_a_restart(device, scenarios, tmp_path):
+    """Battery logging with the EEPROM refusing every write for 120 ms after
+    31 write cycles (one append fails): the appends after it go on, a
+    restart finds every record `o` showed before it (none hidden, none
+    overwritten), and each power-up starts with a power_up marker."""
+    eeprom = tmp_path / "e.bin"
+    dev = Device(device, scenarios["flat"], eeprom, "--usb", "0", "--speed", "5")
+    try:
+        _until(dev, "31 write cycles", lambda s: s["eeprom_write_cycles"] >= 31, 30.0)
+        dev.control("fault eeprom nack")
+        time.sleep(0.024)  # 120 ms simulated at speed 5
+        dev.control("clear eeprom")
+        _until(dev, "60 write cycles", lambda s: s["eeprom_write_cycles"] >= 60, 30.0)
+        dev.control("usb 1")
+        _until(dev, "terminal", lambda s: s["app_state"] == 0)
+        dev.control("speed max")
+        before = dev.command("o")
+    finally:
+        dev.power_off()
+    rb = results(before)
+    rows = [ln for ln in before if ln[:1].isdigit()]
+    assert rb["records"] >= 55 and rb["gaps_skipped"] == 0, rb
+    assert rows[0].split(",")[2] == "power_up", rows[:2]
+    dev = Device(device, scenarios["flat"], eeprom)
+    try:
+        dev.banner()
+        after = dev.command("o")
+    finally:
+        dev.power_off()
+    ra = results(after)
+    assert ra["slots_used"] == rb["slots_used"] and ra["records"] == rb["records"], (ra, rb)
+    assert [ln for ln in after if ln[:1].isdigit()] == rows
+    seqs = [int(ln.split(",")[1]) for ln in rows]
+    assert seqs == sorted(seqs) and len(set(seqs)) == len(seqs)
+    lost = seqs[-1] - seqs[0] + 1 - len(seqs)  # sequence numbers spent by failed appends
+    assert 1 <= lost <= 2, seqs

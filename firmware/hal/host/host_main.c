@@ -349,6 +349,43 @@ static void wait_io(int timeout_ms, bool want_out)
     (void)poll(p, n, timeout_ms);
 }
 
+/* Hold the simulated time `now` until the wall clock reaches it (paced
+ * runs). Pacing is by the clock alone: control commands arriving on stdin
+ * meanwhile are read and answered, but do not end the wait (a wait ended by
+ * any input let control traffic run the simulation unpaced); terminal bytes
+ * wait on the pty until the next pass. A speed change restarts the pacing. */
+static void pace(uint64_t now)
+{
+    for (;;) {
+        double target;
+        double w;
+        struct pollfd p;
+        int ms;
+        if (!(s_speed > 0.0)) {
+            return;
+        }
+        target = s_pace_wall0 + (double)(now - s_pace_sim0) * 1e-9 / s_speed;
+        w = wall_s();
+        if (target <= w) {
+            if (target + 1.0 < w) {
+                pace_restart(); /* fell behind by more than 1 s: do not race to catch up */
+            }
+            return;
+        }
+        ms = (int)((target - w) * 1000.0) + 1;
+        if (!s_stdin_open) {
+            (void)poll(NULL, 0U, ms); /* a plain sleep */
+            continue;
+        }
+        p.fd = STDIN_FILENO;
+        p.events = POLLIN;
+        p.revents = 0;
+        if (poll(&p, 1U, ms) > 0) {
+            read_control();
+        }
+    }
+}
+
 /* Advance the clock one step and pace it; called after each loop pass. */
 static void advance(bool consumed_tick)
 {
@@ -377,15 +414,7 @@ static void advance(bool consumed_tick)
             s_press_phase_end = UINT64_MAX;
         }
     }
-    if (s_speed > 0.0) {
-        double target = s_pace_wall0 + (double)(now - s_pace_sim0) * 1e-9 / s_speed;
-        double w = wall_s();
-        if (target > w) {
-            wait_io((int)((target - w) * 1000.0) + 1, false);
-        } else if (target + 1.0 < w) {
-            pace_restart(); /* fell behind by more than 1 s: do not race to catch up */
-        }
-    }
+    pace(now);
 }
 
 /* Service the world while the firmware sleeps or while the reader lags. */
