@@ -2,7 +2,8 @@
 
 Prints, without asserting anything:
 
-- per terminal command (k, l, a, b, c, d, e, m, n, s, p), the longest
+- per terminal command (k, l, a, b, c, d, e, m, n, s, p, then k and r: r
+  with both calibration slots holding a block), the longest
   ``app_poll()`` in simulated microseconds (the device's ``status``
   ``max_poll_us``), against the 10 ms sample period of app.h's contract; the
   drivers' waits and bus times are the simulated parts' (MMC 3.5 ms per
@@ -35,7 +36,7 @@ FLAT = 'kind = "still"\nduration_s = 20\nlabel = "still"'
 TURN = 'kind = "turn_z"\nturns = 1\nramp_s = 0.5\nduration_s = 4\nlabel = "cal_turn"'
 COMMANDS = [("k", "flat"), ("l", "flat"), ("a", "turn"), ("b", "turn"), ("c", "turn"),
             ("d", "turn"), ("e", "turn"), ("m", "flat"), ("n", "turn"), ("s", "flat"),
-            ("p", "flat")]
+            ("p", "flat"), ("k", "flat"), ("r", "flat")]
 STREAM_LINES = 300
 
 
@@ -104,7 +105,7 @@ def main() -> int:
                 w0, m0 = time.monotonic(), int(dev.control("status")["t_ms"])
                 lines = dev.command(letter)
                 w1, st = time.monotonic(), dev.control("status")
-                if letter != "s":  # s prints at once: no simulated time to speak of
+                if letter not in "sr":  # s and r are over at once: no simulated time to speak of
                     busy.append((int(st["t_ms"]) - m0) / 1000.0 / (w1 - w0))
                 mark = "  OVER" if int(st["max_poll_us"]) > 10000 else ""
                 print(f"  {letter}  {int(st['max_poll_us']):6d} us  ({lines} lines){mark}")
