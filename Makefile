@@ -19,6 +19,10 @@
 # GNU make, POSIX sh recipes; works on a fresh Debian 12 machine.
 
 PYTHON ?= python3
+# Strict mode (CI: .ci/run sets INCLINO_STRICT=1): every skip is a failure,
+# here a missing Debian tool and a skipped c-avr-check; in the Python tests
+# and `inclino verify` see verification/strict.py.
+STRICT := $(filter-out 0,$(INCLINO_STRICT))
 VENV = .venv
 INCLINO = $(VENV)/bin/inclino
 UNITY_DIR ?=
@@ -109,6 +113,9 @@ debs:
 	    fi; \
 	else \
 	    echo "setup: no dpkg-query (not Debian?); not checking for: $(DEBS)"; \
+	    if [ -n "$(STRICT)" ]; then \
+	        echo "setup: INCLINO_STRICT=1: cannot check for the tools the tests need" >&2; exit 1; \
+	    fi; \
 	fi; \
 	if [ -n "$$missing" ]; then \
 	    if [ "$$(id -u)" = 0 ]; then \
@@ -119,6 +126,9 @@ debs:
 	        echo "setup: missing Debian packages:$$missing"; \
 	        echo "setup: not root, not installing them; run as root:" \
 	             "apt-get install$$missing  (the tests that need them will skip)"; \
+	        if [ -n "$(STRICT)" ]; then \
+	            echo "setup: INCLINO_STRICT=1: a missing tool is a failure" >&2; exit 1; \
+	        fi; \
 	    fi; \
 	fi
 
@@ -272,6 +282,9 @@ c-avr-check:
 	    echo "avr-gcc ($(AVR_MCU), 16-bit int): $(words $(AVR_OBJS)) translation units compile cleanly"; \
 	else \
 	    echo "c-avr-check: SKIPPED, $(AVR_CC) not found (Debian: apt-get install gcc-avr avr-libc)"; \
+	    if [ -n "$(STRICT)" ]; then \
+	        echo "c-avr-check: INCLINO_STRICT=1: a skipped check is a failure" >&2; exit 1; \
+	    fi; \
 	fi
 
 .PHONY: avr-objs

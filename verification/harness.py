@@ -28,6 +28,7 @@ from inclino.models.design import Design
 from inclino.models.plant.scenario import list_scenarios, load_scenario, run_plant
 
 from .levels import ChainRun, float_model_errors, run_chain
+from .strict import skipped
 
 #: scenarios short enough for every `make test`
 SHORT_SAMPLES = 2500
@@ -103,9 +104,13 @@ def verify(
                 l3_ctx = l3mod.build_l3(gen, build_dir / "l3", exp.irs)
             elif l3:
                 raise RuntimeError("L3 requested but avr-gcc/simavr/libsimavr are missing")
-        except ImportError:
+            else:
+                skipped("verify: level L3 (simavr)",
+                        "missing " + "; ".join(l3mod.missing_tools() or ["libsimavr"]))
+        except ImportError as e:
             if l3:
                 raise
+            skipped("verify: level L3 (simavr)", f"cannot import verification.l3: {e}")
     rows: list[Row] = []
     try:
         for sc in scenarios:
