@@ -138,6 +138,7 @@ drv_status_t drv_cat24m01_read(uint32_t addr, uint8_t *buf, uint16_t len)
         return DRV_ERR_RANGE;
     }
     memcpy(buf, &fake_drv.eeprom[addr], len);
+    fake_drv.eeprom_read_bytes += len;
     return DRV_OK;
 }
 

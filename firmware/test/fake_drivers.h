@@ -43,6 +43,7 @@ typedef struct {
     bool eeprom_fail_reads;
     bool eeprom_fail_writes;
     uint32_t eeprom_writes, eeprom_erases;
+    uint32_t eeprom_read_bytes; /* bytes read so far (the readers' cost) */
     /* drv_cat24m01_erase calls, and the call index that fails with
      * DRV_ERR_TIMEOUT (UINT32_MAX: none) */
     uint32_t eeprom_erase_calls, eeprom_erase_fail_at;

@@ -348,6 +348,31 @@ static void test_the_power_up_marker_is_a_record_type(void)
     TEST_ASSERT_EQUAL_STRING("unknown", app_log_type_name(5u));
 }
 
+static void test_the_end_of_log_search_reads_a_bounded_amount_on_any_image(void)
+{
+    /* at most 13 probes of up to APP_LOG_GAP_WINDOW slots, then at most
+     * APP_LOG_SEQ_LOOKBACK slots back for the sequence number, whatever the
+     * image holds (the back-walk used to read every torn slot down to the
+     * first one: 8160 reads on an image of torn records) */
+    const uint32_t bound =
+        (13u * APP_LOG_GAP_WINDOW + APP_LOG_SEQ_LOOKBACK) * APP_LOG_RECORD_BYTES;
+    uint32_t seed = 99u;
+    uint32_t i;
+    uint8_t fill;
+    for (fill = 0u; fill < 3u; fill++) {
+        for (i = APP_LOG_START_ADDR; i < DRV_CAT24M01_SIZE_BYTES; i++) {
+            seed = seed * 1103515245u + 12345u;
+            fake_drv.eeprom[i] = (fill == 0u) ? 0x00u /* every slot torn */
+                                 : (fill == 1u) ? (uint8_t)(seed >> 16u) /* noise */
+                                                : ((i / 16u) % 17u == 3u ? 0x11u : 0xFFu);
+        }
+        fake_drv.eeprom_read_bytes = 0u;
+        TEST_ASSERT_EQUAL(DRV_OK, app_log_open());
+        TEST_ASSERT_TRUE(fake_drv.eeprom_read_bytes <= bound);
+        TEST_ASSERT_TRUE(app_log_used() <= APP_LOG_SLOTS);
+    }
+}
+
 static void test_an_eeprom_that_does_not_answer_is_an_error(void)
 {
     fake_drv.eeprom_fail_reads = true;
@@ -375,5 +400,6 @@ int main(void)
     RUN_TEST(test_a_gap_in_an_image_is_stepped_over_and_nothing_is_overwritten);
     RUN_TEST(test_gaps_up_to_the_window_anywhere_are_stepped_over);
     RUN_TEST(test_the_power_up_marker_is_a_record_type);
+    RUN_TEST(test_the_end_of_log_search_reads_a_bounded_amount_on_any_image);
     return UNITY_END();
 }
