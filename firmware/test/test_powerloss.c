@@ -112,13 +112,19 @@ static void log_record(uint16_t i, app_log_record_t *r)
     r->time_ms = 1000u + 100u * i;
 }
 
+/* Append the expected record i of the test log. */
+static app_log_status_t append_as(uint16_t i)
+{
+    app_log_record_t r;
+    log_record(i, &r);
+    return app_log_append(r.type, r.index, r.value_bam, r.time_ms);
+}
+
 static void append_log(uint16_t n)
 {
     uint16_t i;
     for (i = app_log_used(); i < n; i++) {
-        app_log_record_t r;
-        log_record(i, &r);
-        TEST_ASSERT_EQUAL(APP_LOG_OK, app_log_append(r.type, r.index, r.value_bam, r.time_ms));
+        TEST_ASSERT_EQUAL(APP_LOG_OK, append_as(i));
     }
 }
 
@@ -247,8 +253,7 @@ static void test_a_cut_at_every_byte_of_a_log_append_keeps_every_earlier_record(
         TEST_ASSERT_EQUAL(DRV_OK, app_log_open());
         TEST_ASSERT_EQUAL_UINT16(LOG_RECORDS, app_log_used());
         hal_host_eeprom_power_loss_after(b);
-        log_record(LOG_RECORDS, &r);
-        (void)app_log_append(r.type, r.index, r.value_bam, r.time_ms);
+        (void)append_as(LOG_RECORDS);
         (void)restart(&cal);
         t.cuts++;
         /* every earlier record kept; the cut one valid (new), or torn or
@@ -263,9 +268,7 @@ static void test_a_cut_at_every_byte_of_a_log_append_keeps_every_earlier_record(
         } else {
             t.previous++;
         }
-        log_record(LOG_RECORDS + 1u, &r);
-        if (app_log_append(r.type, r.index, r.value_bam, r.time_ms) != APP_LOG_OK ||
-            !log_kept(LOG_RECORDS, false)) {
+        if (append_as(LOG_RECORDS + 1u) != APP_LOG_OK || !log_kept(LOG_RECORDS, false)) {
             t.bad++;
             t.previous--;
         }
@@ -290,8 +293,7 @@ static void test_a_failed_append_then_a_restart_keeps_every_record(void)
     TEST_ASSERT_EQUAL(DRV_OK, app_log_open());
     append_log(LOG_RECORDS);
     hal_host_fault_set(HAL_HOST_DEV_EEPROM, HAL_HOST_FAULT_NACK);
-    log_record(LOG_RECORDS, &r);
-    TEST_ASSERT_EQUAL(APP_LOG_EEPROM_ERROR, app_log_append(r.type, r.index, r.value_bam, r.time_ms));
+    TEST_ASSERT_EQUAL(APP_LOG_EEPROM_ERROR, append_as(LOG_RECORDS));
     hal_host_fault_clear(HAL_HOST_DEV_EEPROM);
     append_log(acked);
     /* a restart right away: all of them */
@@ -303,12 +305,10 @@ static void test_a_failed_append_then_a_restart_keeps_every_record(void)
         memcpy(hal_host_eeprom_array(), s_before, sizeof s_before);
         TEST_ASSERT_EQUAL(DRV_OK, app_log_open());
         hal_host_fault_set(HAL_HOST_DEV_EEPROM, HAL_HOST_FAULT_NACK); /* fails again */
-        log_record(acked, &r);
-        TEST_ASSERT_EQUAL(APP_LOG_EEPROM_ERROR,
-                          app_log_append(r.type, r.index, r.value_bam, r.time_ms));
+        TEST_ASSERT_EQUAL(APP_LOG_EEPROM_ERROR, append_as(acked));
         hal_host_fault_clear(HAL_HOST_DEV_EEPROM);
         hal_host_eeprom_power_loss_after(b); /* and the next one is cut */
-        (void)app_log_append(r.type, r.index, r.value_bam, r.time_ms);
+        (void)append_as(acked);
         (void)restart(&cal);
         t.cuts++;
         if (!log_kept(acked, false)) {
@@ -316,8 +316,7 @@ static void test_a_failed_append_then_a_restart_keeps_every_record(void)
             continue;
         }
         for (i = 0u; i < 3u; i++) {
-            log_record((uint16_t)(acked + 1u + i), &r);
-            if (app_log_append(r.type, r.index, r.value_bam, r.time_ms) != APP_LOG_OK) {
+            if (append_as((uint16_t)(acked + 1u + i)) != APP_LOG_OK) {
                 break;
             }
         }
@@ -350,7 +349,7 @@ static void step_range(uint16_t step, uint32_t *addr, uint32_t *len)
 
 static void test_a_cut_at_every_byte_of_every_step_of_p_keeps_the_calibration_in_use(void)
 {
-    tally_t t = {"p, every step", 0u, 0u, 0u, 0u};
+    tally_t t = {"p, log area steps", 0u, 0u, 0u, 0u};
     tally_t cal_part = {"p, calibration steps", 0u, 0u, 0u, 0u};
     app_cal_t older;
     app_cal_t in_use;
