@@ -66,6 +66,9 @@ def test_verify_without_l3_tools_fails_in_strict_mode_and_warns_outside(
 
     monkeypatch.setattr(l3, "have_l3", lambda: False)
     monkeypatch.setattr(l3, "missing_tools", lambda: ["simavr (Debian: simavr)"])
+    # no scenario runs: the L2 library is not needed (not built)
+    monkeypatch.setattr(harness, "build_library", lambda *_a, **_k: None)
+    monkeypatch.setattr(harness, "CBlock", lambda _lib, _ir: None)
     design = load_design()
     monkeypatch.setenv(strict.ENV, "1")
     with pytest.raises(strict.StrictSkipError, match=r"L3 \(simavr\) SKIPPED: missing simavr"):
