@@ -24,6 +24,7 @@
 #include "app_calstore.h"
 #include "app_erase.h"
 #include "app_log.h"
+#include "app_params.h"
 #include "drv_cat24m01.h"
 #include "hal.h"
 #include "hal_host.h"
@@ -68,29 +69,20 @@ static app_cal_source_t restart(app_cal_t *cal)
     return app_calstore_load(cal);
 }
 
-/* Distinct calibrations (every field differs between seeds). */
+/* Distinct calibrations: every parameter and origin differs between seeds
+ * (raw bits, whatever each parameter's range: the store keeps bits). */
 static void make_cal(app_cal_t *c, int16_t seed)
 {
+    uint8_t k;
+    uint8_t g;
     app_cal_defaults(c);
-    c->accel.ax_offset_cnt = (int16_t)(seed * 3);
-    c->accel.ay_offset_cnt = (int16_t)(-seed * 5);
-    c->accel.az_offset_cnt = (int16_t)(seed + 1000);
-    c->gyro.gx_offset_cnt = (int32_t)seed * 70001L;
-    c->gyro.gy_offset_cnt = -(int32_t)seed * 90001L;
-    c->gyro.gz_offset_cnt = (int32_t)seed * 11L;
-    c->mmc.offset_x_cnt = (uint32_t)(0x80000000UL + (uint32_t)(uint16_t)seed * 65536UL);
-    c->mmc.offset_y_cnt = (uint32_t)(0x7FFF0000UL - (uint32_t)(uint16_t)seed * 32768UL);
-    c->mmc.offset_z_cnt = 0x80000000UL + (uint32_t)(uint16_t)seed;
-    c->mmc.scale_x = (uint16_t)(8192u + (uint16_t)seed);
-    c->mmc.scale_y = (uint16_t)(8192u - (uint16_t)seed);
-    c->mmc.scale_z = (uint16_t)(8000u + 2u * (uint16_t)seed);
-    c->bm.offset_x_cnt = (int16_t)(-seed * 7);
-    c->bm.offset_y_cnt = (int16_t)(seed * 9);
-    c->bm.offset_z_cnt = (int16_t)(seed - 400);
-    c->bm.scale_x = (uint16_t)(8100u + (uint16_t)seed);
-    c->bm.scale_y = (uint16_t)(8300u - (uint16_t)seed);
-    c->bm.scale_z = (uint16_t)(8192u + 3u * (uint16_t)seed);
-    c->flags = (uint8_t)(seed & 0x1F);
+    for (k = 0u; k < INC_PARAM_COUNT; k++) {
+        app_param_set_bits(&c->params, k,
+                           (uint32_t)((uint32_t)(uint16_t)seed * 2654435761UL + (uint32_t)k * 40503UL));
+    }
+    for (g = 0u; g < INC_PARAM_GROUP_COUNT; g++) {
+        c->origin[g] = (uint8_t)("abfgkw"[((uint16_t)seed + g) % 6u]);
+    }
 }
 
 static bool same_cal(const app_cal_t *a, const app_cal_t *b)
