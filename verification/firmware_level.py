@@ -204,10 +204,13 @@ def _wait_sim(dev: VirtualDevice, t_ms: float) -> None:
 
 
 def _log_records(client: TerminalClient) -> list[dict[str, int | str]]:
+    """The measurement records of the log (the power_up markers, which carry
+    no index and no value, left out)."""
     reply = client.command("o")
     head = reply.header or []
-    return [{h: (v if h == "type" else int(v)) for h, v in zip(head, r, strict=True)}
-            for r in reply.rows]
+    records = [dict(zip(head, r, strict=True)) for r in reply.rows]
+    return [{h: (v if h == "type" else int(v)) for h, v in rec.items()}
+            for rec in records if rec.get("type") != "power_up"]
 
 
 def _mode_samples(records: list[dict[str, int | str]], mode: str) -> list[dict[str, int | str]]:

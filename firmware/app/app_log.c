@@ -89,53 +89,81 @@ app_log_slot_t app_log_read_slot(uint16_t slot, app_log_record_t *rec)
     return app_log_decode(buf, rec);
 }
 
-/* Probe for the binary search: is any of the APP_LOG_GAP_WINDOW slots from
- * `slot` on written (valid or torn)? One 16-byte read per slot, stopping at
- * the first written one (inside a log: the probed slot itself). */
-static app_log_slot_t probe_written(uint16_t slot, bool *written)
+/* The first slot of [lo, hi) whose slot is erased while the one before it
+ * is written (or lo), by bisection on single slots (13 reads at most):
+ * exact for a log without gaps. */
+static app_log_slot_t bisect(uint16_t lo, uint16_t hi, uint16_t *end)
 {
-    uint16_t k;
     app_log_record_t rec;
-    *written = false;
+    while (lo < hi) {
+        const uint16_t mid = (uint16_t)(lo + (uint16_t)((uint16_t)(hi - lo) / 2u));
+        const app_log_slot_t st = app_log_read_slot(mid, &rec);
+        if (st == APP_LOG_SLOT_READ_ERROR) {
+            return st;
+        }
+        if (st == APP_LOG_SLOT_ERASED) {
+            hi = mid;
+        } else {
+            lo = (uint16_t)(mid + 1u);
+        }
+    }
+    *end = lo;
+    return APP_LOG_SLOT_VALID;
+}
+
+/* The first written slot of [slot, slot + APP_LOG_GAP_WINDOW), or slot +
+ * the window (clipped to the area) when all are erased. */
+static app_log_slot_t next_written(uint16_t slot, uint16_t *found)
+{
+    app_log_record_t rec;
+    uint16_t k;
     for (k = 0u; k < APP_LOG_GAP_WINDOW && (uint16_t)(slot + k) < APP_LOG_SLOTS; k++) {
         const app_log_slot_t st = app_log_read_slot((uint16_t)(slot + k), &rec);
         if (st == APP_LOG_SLOT_READ_ERROR) {
             return st;
         }
         if (st != APP_LOG_SLOT_ERASED) {
-            *written = true;
             break;
         }
     }
+    *found = (uint16_t)(slot + k);
     return APP_LOG_SLOT_VALID;
 }
 
 drv_status_t app_log_open(void)
 {
-    uint16_t lo = 0u; /* the end is above every slot below lo */
-    uint16_t hi = APP_LOG_SLOTS; /* every slot from hi on is erased */
+    uint16_t lo = 0u;
+    uint16_t end = 0u;
+    uint16_t tries;
     app_log_record_t rec;
     uint16_t slot;
 
     s_next_seq = 0u;
     s_used = 0u;
-    /* "some slot of [mid, mid + WINDOW) written" is true below the end of a
-     * log whose gaps are shorter than the window and false from the end on:
-     * the search is logarithmic (13 probes) and steps over such gaps. */
-    while (lo < hi) {
-        const uint16_t mid = (uint16_t)(lo + (uint16_t)((uint16_t)(hi - lo) / 2u));
-        bool written = false;
-        if (probe_written(mid, &written) == APP_LOG_SLOT_READ_ERROR) {
+    /* The end: bisection, then a look at the APP_LOG_GAP_WINDOW slots from
+     * there. Written slots among them mean the erased run found is a gap
+     * (an image written otherwise): the search goes on above it, for up to
+     * APP_LOG_GAP_SEARCHES gaps. A log without gaps costs 13 + 16 slot
+     * reads; any image at most APP_LOG_GAP_SEARCHES times that. */
+    for (tries = 0u; tries <= APP_LOG_GAP_SEARCHES; tries++) {
+        uint16_t found = 0u;
+        if (bisect(lo, APP_LOG_SLOTS, &end) == APP_LOG_SLOT_READ_ERROR) {
             s_status = APP_LOG_EEPROM_ERROR;
             return DRV_ERR_BUS;
         }
-        if (written) {
-            lo = (uint16_t)(mid + 1u);
-        } else {
-            hi = mid;
+        if (tries == APP_LOG_GAP_SEARCHES) {
+            break; /* gaps enough: the end is this erased slot */
         }
+        if (next_written(end, &found) == APP_LOG_SLOT_READ_ERROR) {
+            s_status = APP_LOG_EEPROM_ERROR;
+            return DRV_ERR_BUS;
+        }
+        if (found >= APP_LOG_SLOTS || found >= (uint16_t)(end + APP_LOG_GAP_WINDOW)) {
+            break; /* erased from end on, as far as the window sees: the end */
+        }
+        lo = (uint16_t)(found + 1u); /* a gap [end, found): the log goes on */
     }
-    s_used = lo;
+    s_used = end;
     /* the next sequence number follows the newest valid record (the search
      * for it stops after one window of torn or erased slots: bounded work) */
     for (slot = s_used; slot > 0u && (uint16_t)(s_used - slot) < APP_LOG_SEQ_LOOKBACK; slot--) {

@@ -19,11 +19,13 @@
  * counts its slot only once the EEPROM acknowledged the write; a failed
  * append leaves the slot to the next append, which writes it again, so the
  * firmware never leaves an erased slot below a written one. The end of the
- * log is found by a binary search whose probe asks "is any slot of the
- * APP_LOG_GAP_WINDOW slots from here on written?": a gap of erased slots
- * shorter than the window (an image written otherwise) is stepped over, lies
- * inside the used range and is counted by the readers (`o`: gaps_skipped),
- * and the next append goes after the last written slot, never over one.
+ * log is found by a binary search for the first erased slot, checked by a
+ * look at the APP_LOG_GAP_WINDOW slots from there: written slots among them
+ * make that erased run a gap (an image written otherwise), and the search
+ * goes on above it (up to APP_LOG_GAP_SEARCHES gaps). A gap shorter than the
+ * window thus lies inside the used range and is counted by the readers
+ * (`o`: gaps_skipped), and the next append goes after the last written
+ * slot, never over one.
  * A record torn by a power loss during its write is not all 0xFF and fails
  * its CRC: app_log_read_slot says APP_LOG_SLOT_TORN, readers skip it, the
  * log goes on after it and every earlier record stays readable. When the
@@ -54,9 +56,11 @@
 #define APP_LOG_TYPE_TILT 3u /* tilt from the vertical (2.7) */
 #define APP_LOG_TYPE_POWER_UP 4u /* marker: the device was powered up (time_ms from 0 again) */
 
-/* Slots one probe of the end-of-log search looks at (gaps shorter than this
- * are stepped over), and slots looked back for the newest sequence number. */
+/* Slots the end-of-log search looks at after an erased slot (gaps shorter
+ * than this are stepped over), the gaps it steps over at most, and the slots
+ * looked back for the newest sequence number. */
 #define APP_LOG_GAP_WINDOW 16u
+#define APP_LOG_GAP_SEARCHES 8u
 #define APP_LOG_SEQ_LOOKBACK 32u
 
 typedef struct {
@@ -84,8 +88,9 @@ typedef enum {
 void app_log_encode(const app_log_record_t *rec, uint8_t out[APP_LOG_RECORD_BYTES]);
 app_log_slot_t app_log_decode(const uint8_t in[APP_LOG_RECORD_BYTES], app_log_record_t *rec);
 
-/* Find the end of the log (binary search, see above: at most 13 probes of up
- * to APP_LOG_GAP_WINDOW slot reads) and the next sequence number. */
+/* Find the end of the log (see above: 13 + APP_LOG_GAP_WINDOW slot reads
+ * for a log without gaps, at most APP_LOG_GAP_SEARCHES times that) and the
+ * next sequence number (at most APP_LOG_SEQ_LOOKBACK more reads). */
 drv_status_t app_log_open(void);
 /* Write one record at the end; APP_LOG_OK only when the EEPROM acknowledged
  * it (then it counts), APP_LOG_EEPROM_ERROR leaves the slot for the next

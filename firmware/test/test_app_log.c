@@ -350,12 +350,13 @@ static void test_the_power_up_marker_is_a_record_type(void)
 
 static void test_the_end_of_log_search_reads_a_bounded_amount_on_any_image(void)
 {
-    /* at most 13 probes of up to APP_LOG_GAP_WINDOW slots, then at most
-     * APP_LOG_SEQ_LOOKBACK slots back for the sequence number, whatever the
-     * image holds (the back-walk used to read every torn slot down to the
-     * first one: 8160 reads on an image of torn records) */
-    const uint32_t bound =
-        (13u * APP_LOG_GAP_WINDOW + APP_LOG_SEQ_LOOKBACK) * APP_LOG_RECORD_BYTES;
+    /* at most APP_LOG_GAP_SEARCHES + 1 bisections of 13 reads and as many
+     * windows of APP_LOG_GAP_WINDOW, then at most APP_LOG_SEQ_LOOKBACK slots
+     * back for the sequence number, whatever the image holds (the back-walk
+     * used to read every torn slot down to the first one: 8160 reads on an
+     * image of torn records) */
+    const uint32_t bound = ((APP_LOG_GAP_SEARCHES + 1u) * (13u + APP_LOG_GAP_WINDOW) +
+                            APP_LOG_SEQ_LOOKBACK) * APP_LOG_RECORD_BYTES;
     uint32_t seed = 99u;
     uint32_t i;
     uint8_t fill;
@@ -371,6 +372,34 @@ static void test_the_end_of_log_search_reads_a_bounded_amount_on_any_image(void)
         TEST_ASSERT_TRUE(fake_drv.eeprom_read_bytes <= bound);
         TEST_ASSERT_TRUE(app_log_used() <= APP_LOG_SLOTS);
     }
+}
+
+static void test_a_log_without_gaps_opens_with_one_bisection_and_one_window(void)
+{
+    uint16_t i;
+    for (i = 0u; i < 300u; i++) {
+        put_record(i, i);
+    }
+    fake_drv.eeprom_read_bytes = 0u;
+    TEST_ASSERT_EQUAL(DRV_OK, app_log_open());
+    TEST_ASSERT_EQUAL_UINT16(300u, app_log_used());
+    /* 13 bisection reads, 16 window reads, 1 read for the sequence number */
+    TEST_ASSERT_EQUAL_UINT32((13u + APP_LOG_GAP_WINDOW + 1u) * APP_LOG_RECORD_BYTES,
+                             fake_drv.eeprom_read_bytes);
+}
+
+static void test_more_gaps_than_searched_still_end_on_an_erased_slot(void)
+{
+    /* every other slot erased up to 400: after APP_LOG_GAP_SEARCHES gaps the
+     * end is an erased slot, so the next append writes over nothing */
+    uint16_t i;
+    app_log_record_t rec;
+    for (i = 0u; i < 400u; i += 2u) {
+        put_record(i, i);
+    }
+    TEST_ASSERT_EQUAL(DRV_OK, app_log_open());
+    TEST_ASSERT_EQUAL(APP_LOG_SLOT_ERASED, app_log_read_slot(app_log_used(), &rec));
+    TEST_ASSERT_TRUE(app_log_used() >= 2u * APP_LOG_GAP_SEARCHES);
 }
 
 static void test_an_eeprom_that_does_not_answer_is_an_error(void)
@@ -401,5 +430,7 @@ int main(void)
     RUN_TEST(test_gaps_up_to_the_window_anywhere_are_stepped_over);
     RUN_TEST(test_the_power_up_marker_is_a_record_type);
     RUN_TEST(test_the_end_of_log_search_reads_a_bounded_amount_on_any_image);
+    RUN_TEST(test_a_log_without_gaps_opens_with_one_bisection_and_one_window);
+    RUN_TEST(test_more_gaps_than_searched_still_end_on_an_erased_slot);
     return UNITY_END();
 }
