@@ -209,5 +209,5 @@ def test_the_battery_modes_log_their_chain_at_l2(l2):
     # the same log against a wrong filter: the compass fails by name
     bad = run_battery_level(DESIGN, "slow_two_turns", plant, load_manifest(GEN), exp.irs,
                             *_steps(blocks, corrupt="comp_filter", delta=1 << 16), flat)
-    assert not bad[0].ok and "battery mode compass" in bad[0].failures[0]
+    assert not bad[0].ok and "command battery compass (chain compass)" in bad[0].failures[0]
     assert bad[2].ok  # the tilt has no filter
