@@ -10,9 +10,10 @@ from __future__ import annotations
 import functools
 import hashlib
 import json
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from inclino.models.catalog import block_sources
@@ -25,13 +26,15 @@ import inclino
 
 from . import kernels
 from .chains import render_chains
-from .emit import block_data, defaults_data, environment
+from .emit import block_data, defaults_data, environment, shared_data
 from .formats import lower_instance, signals_of, source_signal
 from .ir import BlockIR, Signal
+from .share import SharedStep, shared_steps
 
 GENERATOR_VERSION = inclino.__version__
 DEFAULT_OUT = inclino.REPO_ROOT / "generated"
 #: folders whose sources enter the manifest's input hash: what generation reads
+#: (codegen/ holds the verbatim runtime, codegen/runtime/)
 _HASHED = ("models", "codegen", "templates/c")
 
 
@@ -48,7 +51,8 @@ def inputs_hash(design: Design) -> str:
     root = inclino.REPO_ROOT
     for folder in _HASHED:
         for p in sorted((root / folder).rglob("*")):
-            if p.is_file() and p.suffix in (".py", ".j2", ".toml") and "tests" not in p.parts:
+            if p.is_file() and p.suffix in (".py", ".j2", ".toml", ".h", ".c") \
+                    and "tests" not in p.parts:
                 h.update(p.relative_to(root).as_posix().encode())
                 h.update(p.read_bytes())
     return h.hexdigest()
@@ -113,48 +117,49 @@ def _signal_json(s: Signal) -> dict[str, object]:
     return d
 
 
-def manifest(design: Design, irs: list[BlockIR], insts: list[Instance]) -> dict[str, object]:
+def _block_json(ir: BlockIR, inst: Instance, shared: SharedStep | None) -> dict[str, object]:
+    """One instance's manifest entry: files, functions, signals with their sources."""
+    files = [f"inc_{ir.instance}.h", f"inc_{ir.instance}.c"]
+    if shared is not None:
+        files += [f"inc_{shared.name}.h", f"inc_{shared.name}.c"]
+
+    def param_source(name: str) -> str:
+        ref = inst.parameters[name]
+        return ref if isinstance(ref, str) else "free"
+
+    return {
+        "instance": ir.instance,
+        "block": ir.block,
+        "equations": list(ir.equations),
+        "summary": ir.summary,
+        "runs": ir.runs,
+        "files": files,
+        "functions": {
+            "init": f"inc_{ir.instance}_init" if ir.states else None,
+            "step": f"inc_{ir.instance}_step",
+        }
+        | ({"shared_step": f"inc_{shared.name}_step"} if shared else {}),
+        "inputs": [_signal_json(s) | {"source": inst.inputs[s.name]} for s in ir.inputs],
+        "params": [_signal_json(s) | {"source": param_source(s.name)} for s in ir.params],
+        "states": [
+            _signal_json(s)
+            | {"initial": inst.initial_state.get(o, 0.0)}
+            | ({"initial_from": inst.initial_from[o]} if o in inst.initial_from else {})
+            for o, s in zip(ir.state_pairs, ir.states, strict=True)
+        ],
+        "outputs": [_signal_json(s) for s in ir.outputs],
+        "operating": ir.operating,
+        "ops": len(ir.ops),
+        "kernels": sorted(ir.kernels),
+        "notes": ir.notes,
+    }
+
+
+def manifest(design: Design, irs: list[BlockIR], insts: list[Instance],
+             steps: Sequence[SharedStep] = ()) -> dict[str, object]:
     by_name = {i.name: i for i in insts}
-    blocks = []
-    for ir in irs:
-        inst = by_name[ir.instance]
-        blocks.append(
-            {
-                "instance": ir.instance,
-                "block": ir.block,
-                "equations": list(ir.equations),
-                "summary": ir.summary,
-                "runs": ir.runs,
-                "files": [f"inc_{ir.instance}.h", f"inc_{ir.instance}.c"],
-                "functions": {
-                    "init": f"inc_{ir.instance}_init" if ir.states else None,
-                    "step": f"inc_{ir.instance}_step",
-                },
-                "inputs": [_signal_json(s) | {"source": inst.inputs[s.name]} for s in ir.inputs],
-                "params": [
-                    _signal_json(s)
-                    | {
-                        "source": (
-                            inst.parameters[s.name]
-                            if isinstance(inst.parameters[s.name], str)
-                            else "free"
-                        )
-                    }
-                    for s in ir.params
-                ],
-                "states": [
-                    _signal_json(s)
-                    | {"initial": inst.initial_state.get(o, 0.0)}
-                    | ({"initial_from": inst.initial_from[o]} if o in inst.initial_from else {})
-                    for o, s in zip(ir.state_pairs, ir.states, strict=True)
-                ],
-                "outputs": [_signal_json(s) for s in ir.outputs],
-                "operating": ir.operating,
-                "ops": len(ir.ops),
-                "kernels": sorted(ir.kernels),
-                "notes": ir.notes,
-            }
-        )
+    step_of = {name: st for st in steps for name in st.instances}
+    blocks = [_block_json(ir, by_name[ir.instance], step_of.get(ir.instance)) for ir in irs]
     return {
         "generator": "inclino",
         "generator_version": GENERATOR_VERSION,
@@ -173,6 +178,7 @@ def manifest(design: Design, irs: list[BlockIR], insts: list[Instance]) -> dict[
         },
         "error_horizon_s": design.operating.error_horizon_s,
         "range_margin": design.codegen.range_margin,
+        "runtime_sha256": kernels.runtime_hashes(),
         "warnings": [w for ir in irs for w in ir.warnings],
         "kernels": {
             "atan2_bam16_error_deg": kernels.ATAN2_BAM16_ERROR_BOUND_DEG,
@@ -186,18 +192,20 @@ def manifest(design: Design, irs: list[BlockIR], insts: list[Instance]) -> dict[
     }
 
 
-def export(design: Design, progress: Callable[[str], None] | None = None) -> Export:
-    """Everything generated/ holds, as text, without writing it."""
-    insts = system(design)
-    irs = lower_system(design, progress)
+def _block_files(design: Design, irs: list[BlockIR], insts: list[Instance],
+                 steps: list[SharedStep]) -> tuple[dict[str, str], list[dict[str, Any]]]:
+    """inc_<instance>.h/.c of every instance, inc_<shared>.h/.c of every shared step,
+    and the default-parameter data of inc_defaults.c."""
     env = environment()
-    sources = block_sources(design)
-    files: dict[str, str] = dict(kernels.render_runtime(GENERATOR_VERSION))
+    sources = block_sources(design) | {i.block.name: i.block.source for i in insts
+                                       if i.block.source}
     by_name = {i.name: i for i in insts}
+    step_of = {name: st for st in steps for name in st.instances}
+    files: dict[str, str] = {}
     defaults = []
     for ir in irs:
         inst = by_name[ir.instance]
-        data = block_data(ir, sources[ir.block], inst.initial_state)
+        data = block_data(ir, sources[ir.block], inst.initial_state, step_of.get(ir.instance))
         ctx = {"b": data, "generator_version": GENERATOR_VERSION}
         files[f"inc_{ir.instance}.h"] = env.get_template("c/block.h.j2").render(**ctx)
         files[f"inc_{ir.instance}.c"] = env.get_template("c/block.c.j2").render(**ctx)
@@ -205,6 +213,24 @@ def export(design: Design, progress: Callable[[str], None] | None = None) -> Exp
         dd = defaults_data(ir, {**inst.defaults, **free})
         if dd:
             defaults.append(dd)
+    for st in steps:
+        group = [ir for ir in irs if ir.instance in st.instances]
+        ctx = {"b": shared_data(st, group, sources[st.block]),
+               "generator_version": GENERATOR_VERSION}
+        files[f"inc_{st.name}.h"] = env.get_template("c/shared.h.j2").render(**ctx)
+        files[f"inc_{st.name}.c"] = env.get_template("c/shared.c.j2").render(**ctx)
+    return files, defaults
+
+
+def export(design: Design, progress: Callable[[str], None] | None = None) -> Export:
+    """Everything generated/ holds, as text, without writing it."""
+    insts = system(design)
+    irs = lower_system(design, progress)
+    steps = shared_steps(irs)
+    env = environment()
+    files: dict[str, str] = dict(kernels.render_runtime(GENERATOR_VERSION))
+    block_files, defaults = _block_files(design, irs, insts, steps)
+    files |= block_files
     common = {
         "generator_version": GENERATOR_VERSION,
         "design_file": "models/design.toml",
@@ -224,7 +250,7 @@ def export(design: Design, progress: Callable[[str], None] | None = None) -> Exp
     chain_files, chain_section = render_chains(design, irs, env, common)
     files.update(chain_files)
     files["manifest.json"] = (
-        json.dumps(manifest(design, irs, insts) | {"chains": chain_section}, indent=2,
+        json.dumps(manifest(design, irs, insts, steps) | {"chains": chain_section}, indent=2,
                    sort_keys=False) + "\n"
     )
     return Export(irs, dict(sorted(files.items())))
