@@ -13,10 +13,7 @@
 /* Model block `mag_hard_iron_apply` (1.12): magnetometer hard-iron offset correction cal = new - offset. */
 void inc_mmc_hard_iron_apply_step(const inc_mmc_hard_iron_apply_params_t *params, const inc_mmc_hard_iron_apply_in_t *in, inc_mmc_hard_iron_apply_out_t *out)
 {
-    /* mx_cnt */
     const uint16_t t0 = in->mx_cnt;
-
-    /* mx_offset_cnt */
     const uint32_t t1 = params->mx_offset_cnt;
 
     /* node 2: align binary point */
@@ -24,14 +21,8 @@ void inc_mmc_hard_iron_apply_step(const inc_mmc_hard_iron_apply_params_t *params
 
     /* node 2: align binary point */
     const int32_t t3 = (int32_t)((((uint32_t)t1 >> 0u) + 1u) >> 1);
-
-    /* - */
     const int32_t t4 = (int32_t)((int32_t)t2 - (int32_t)t3);
-
-    /* my_cnt */
     const uint16_t t5 = in->my_cnt;
-
-    /* my_offset_cnt */
     const uint32_t t6 = params->my_offset_cnt;
 
     /* node 5: align binary point */
@@ -39,14 +30,8 @@ void inc_mmc_hard_iron_apply_step(const inc_mmc_hard_iron_apply_params_t *params
 
     /* node 5: align binary point */
     const int32_t t8 = (int32_t)((((uint32_t)t6 >> 0u) + 1u) >> 1);
-
-    /* - */
     const int32_t t9 = (int32_t)((int32_t)t7 - (int32_t)t8);
-
-    /* mz_cnt */
     const uint16_t t10 = in->mz_cnt;
-
-    /* mz_offset_cnt */
     const uint32_t t11 = params->mz_offset_cnt;
 
     /* node 8: align binary point */
@@ -54,16 +39,8 @@ void inc_mmc_hard_iron_apply_step(const inc_mmc_hard_iron_apply_params_t *params
 
     /* node 8: align binary point */
     const int32_t t13 = (int32_t)((((uint32_t)t11 >> 0u) + 1u) >> 1);
-
-    /* - */
     const int32_t t14 = (int32_t)((int32_t)t12 - (int32_t)t13);
-
-    /* mx_cal_cnt */
     out->mx_cal_cnt = t4;
-
-    /* my_cal_cnt */
     out->my_cal_cnt = t9;
-
-    /* mz_cal_cnt */
     out->mz_cal_cnt = t14;
 }

@@ -109,6 +109,9 @@ c-avr-check:
 	    echo "avr-gcc ($(AVR_MCU), 16-bit int): $(words $(AVR_OBJS)) translation units compile cleanly"; \
 	else \
 	    echo "c-avr-check: SKIPPED, $(AVR_CC) not found (Debian: apt-get install gcc-avr avr-libc)"; \
+	    if [ -n "$(STRICT)" ]; then \
+	        echo "c-avr-check: INCLINO_STRICT=1: a skipped check is a failure" >&2; exit 1; \
+	    fi; \
 	fi
 
 .PHONY: avr-objs

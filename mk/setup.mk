@@ -2,6 +2,11 @@
 # Unity. Every other part depends on `setup`.
 
 PYTHON ?= python3
+# Strict mode (CI: .ci/run sets INCLINO_STRICT=1): every skip is a failure,
+# in the make recipes a Debian tool that is missing and a skipped
+# c-avr-check; in the Python tests and `inclino verify` see
+# verification/strict.py.
+STRICT := $(filter-out 0,$(INCLINO_STRICT))
 VENV = .venv
 INCLINO = $(VENV)/bin/inclino
 UNITY_DIR ?=
@@ -36,6 +41,9 @@ debs:
 	    fi; \
 	else \
 	    echo "setup: no dpkg-query (not Debian?); not checking for: $(DEBS)"; \
+	    if [ -n "$(STRICT)" ]; then \
+	        echo "setup: INCLINO_STRICT=1: cannot check for the tools the tests need" >&2; exit 1; \
+	    fi; \
 	fi; \
 	if [ -n "$$missing" ]; then \
 	    if [ "$$(id -u)" = 0 ]; then \
@@ -46,6 +54,9 @@ debs:
 	        echo "setup: missing Debian packages:$$missing"; \
 	        echo "setup: not root, not installing them; run as root:" \
 	             "apt-get install$$missing  (the tests that need them will skip)"; \
+	        if [ -n "$(STRICT)" ]; then \
+	            echo "setup: INCLINO_STRICT=1: a missing tool is a failure" >&2; exit 1; \
+	        fi; \
 	    fi; \
 	fi
 

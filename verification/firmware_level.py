@@ -13,7 +13,12 @@ the board reads its sensors. Over its own terminal, through the serial client
 3. runs every command that runs a generated chain (a..n), and compares every
    value the firmware printed, row by row and every result, with the same chain
    composed at L2 from the generated blocks (verification/chain_run.py) on the
-   raw counts of those rows and the parameters ``s`` printed before it.
+   raw counts of those rows and the parameters ``s`` printed before it;
+4. powers the device up on battery with that calibration stored: the gyro
+   offsets at rest, then the three modes (compass, gyro azimuth, tilt) one after
+   the other by button presses, and compares every value they logged in the
+   EEPROM (read back with ``o``) with the mode's chain at L2 on the scenario rows
+   the device read.
 
 Any difference is a failure naming the scenario, the command, the sample and the
 output.
@@ -62,6 +67,33 @@ class CommandCheck:
     @property
     def ok(self) -> bool:
         return not self.failures
+
+
+def build_device(gen_dir: Path, out_dir: Path) -> Path:
+    """The virtual device built against ``gen_dir`` (the generated code being verified,
+    which need not be the repository's generated/): firmware/app, drivers and the host
+    HAL unchanged, the same strict flags as ``make firmware-host``."""
+    import shutil
+    import subprocess
+
+    import inclino
+
+    fw = inclino.REPO_ROOT / "firmware"
+    cc = shutil.which("gcc")
+    if cc is None:
+        raise RuntimeError("gcc is needed to build the virtual device for L5")
+    srcs = [*sorted((fw / "app").glob("*.c")), *sorted((fw / "drivers").glob("*.c")),
+            *sorted((fw / "hal" / "host").glob("*.c")), *sorted(gen_dir.glob("*.c"))]
+    inc = [gen_dir, fw / "hal", fw / "drivers", fw / "app", fw / "hal" / "host"]
+    out_dir.mkdir(parents=True, exist_ok=True)
+    exe = out_dir / "inclino-device"
+    r = subprocess.run([cc, "-std=c99", "-O1", "-Wall", "-Wextra", "-Wpedantic", "-Wconversion",
+                        "-Wsign-conversion", "-Werror", *(f"-I{p}" for p in inc),
+                        *map(str, srcs), "-o", str(exe)], capture_output=True, text=True)
+    if r.returncode != 0:
+        raise RuntimeError(f"the virtual device does not build against {gen_dir}:\n"
+                           f"{r.stderr[-4000:]}")
+    return exe
 
 
 def write_raw_csv(plant: PlantRun, path: Path, period_s: float) -> Path:
@@ -160,10 +192,12 @@ def run_firmware_level(
     irs: list[BlockIR], step_for: Callable[[BlockIR], StepFn],
     initial_for: Callable[[BlockIR], dict[str, int]], calibration: Mapping[str, int],
     work_dir: Path | None = None, progress: Callable[[str], None] | None = None,
+    exe: Path | None = None, commands: str = CHAIN_COMMANDS,
 ) -> list[CommandCheck]:
-    """Every chain command of one scenario on the virtual device, against L2."""
+    """Every chain command of one scenario on the virtual device, against L2;
+    ``exe`` another build of the device (default: make firmware-host)."""
     say = progress or (lambda _m: None)
-    exe = build()
+    exe = exe or build()
     by = {ir.instance: ir for ir in irs}
     with tempfile.TemporaryDirectory(prefix="inclino-l5-") as tmp:
         root = work_dir or Path(tmp)
@@ -178,7 +212,7 @@ def run_firmware_level(
                 client.set_exact(True)
                 write_params(client, calibration)
                 checks = []
-                for letter in CHAIN_COMMANDS:
+                for letter in commands:
                     say(f"{scenario}: L5 command {letter}")
                     checks.append(check_command(client, scenario, letter, design, manifest,
                                                 by, step_for, initial_for))
@@ -190,3 +224,174 @@ def run_firmware_level(
 def load_manifest(gen_dir: Path) -> dict[str, Any]:
     data: dict[str, Any] = json.loads((gen_dir / "manifest.json").read_text(encoding="utf-8"))
     return data
+
+
+# --- the battery modes and their EEPROM log -------------------------------------------
+
+#: log record type -> the chain of that battery mode (firmware/app/app_measure.c)
+MODE_CHAINS = {"compass": "compass", "gyro_azimuth": "gyro_azimuth", "tilt": "tilt_mode"}
+MODE_SECONDS = 4.0  # simulated seconds each mode runs
+REST_SAMPLES = 500  # the gyro offsets at rest before the first mode (app_measure.h)
+APP_LOG_EVERY = 10  # every 10th sample of a mode is logged (APP_LOG_DECIMATION)
+
+
+def _wait_sim(dev: VirtualDevice, t_ms: float) -> None:
+    import time
+
+    while True:
+        st = dev.control("status")
+        now = int(st.split("t_ms=", 1)[1].split()[0])
+        if now >= t_ms:
+            return
+        time.sleep(0.02)
+
+
+def _log_records(client: TerminalClient) -> list[dict[str, int | str]]:
+    """The measurement records of the log (the power_up markers, which carry
+    no index and no value, left out)."""
+    reply = client.command("o")
+    head = reply.header or []
+    records = [dict(zip(head, r, strict=True)) for r in reply.rows]
+    return [{h: (v if h == "type" else int(v)) for h, v in rec.items()}
+            for rec in records if rec.get("type") != "power_up"]
+
+
+def _mode_samples(records: list[dict[str, int | str]], mode: str) -> list[dict[str, int | str]]:
+    return [r for r in records if r["type"] == mode]
+
+
+@dataclass
+class BatteryReads:
+    """The scenario rows the device read on battery, sample by sample (from the host
+    HAL's read trace: each part's read names the row it got)."""
+
+    rest: list[int]  # IMU rows of the 500 samples at rest
+    compass: list[tuple[int, int]]  # (IMU row, MMC row) per compass sample
+    after: list[int]  # IMU rows of the gyro-azimuth samples, then the tilt samples
+
+
+def parse_trace(path: Path) -> BatteryReads:
+    tail = [(ln[0], int(ln[2:])) for ln in path.read_text().splitlines() if ln[1:2] == ","]
+    rest = [r for p, r in tail if p == "i"][:REST_SAMPLES]
+    k = 0
+    seen = 0
+    while k < len(tail) and seen < REST_SAMPLES:  # past the reads of the rest samples
+        seen += tail[k][0] == "i"
+        k += 1
+    compass: list[tuple[int, int]] = []
+    while k + 1 < len(tail) and tail[k][0] == "i" and tail[k + 1][0] == "m":
+        compass.append((tail[k][1], tail[k + 1][1]))
+        k += 2
+    after = [r for p, r in tail[k:] if p == "i"]
+    return BatteryReads(rest, compass, after)
+
+
+def _rows_of(rows: Mapping[str, NDArray], imu: list[int], mmc: list[int] | None
+             ) -> dict[str, NDArray]:
+    """The raw channels of the given rows: IMU channels from the IMU's rows, the
+    magnetometer's from its own (the same sample can straddle a row boundary)."""
+    out: dict[str, NDArray] = {}
+    for k, v in rows.items():
+        src = mmc if (k.startswith("mmc") and mmc is not None) else imu
+        out[k] = v[np.asarray(src, dtype=np.int64)]
+    return out
+
+
+def check_mode(
+    scenario: str, mode: str, records: list[dict[str, int | str]], raw: Mapping[str, NDArray],
+    design: Design, manifest: Mapping[str, Any], irs: Mapping[str, BlockIR],
+    step_for: Callable[[BlockIR], StepFn], initial_for: Callable[[BlockIR], dict[str, int]],
+    params: Mapping[str, int],
+) -> CommandCheck:
+    """One battery mode's logged values against its chain at L2 on the raw counts
+    the device read in that mode."""
+    chain = manifest_chain(manifest, MODE_CHAINS[mode])
+    check = CommandCheck(scenario, f"battery {mode}", chain["name"], len(records))
+    if not records or records[0]["index"] != 0:
+        check.failures.append(f"{scenario}: battery mode {mode}: no record of sample 0 logged")
+        return check
+    want = run_chain_on(design, chain, irs, step_for, initial_for, raw, params)
+    idx = np.asarray([int(r["index"]) for r in records], dtype=np.int64)
+    got = np.asarray([int(r["value_deg"]) for r in records], dtype=np.int64)
+    if idx[-1] >= want.outputs["value"].size:
+        check.failures.append(f"{scenario}: battery mode {mode}: record of sample {idx[-1]} "
+                              f"but {want.outputs['value'].size} samples read")
+        return check
+    compare(check, f"logged value (sample {idx[0]}.. every {APP_LOG_EVERY})", got,
+            want.outputs["value"][idx])
+    return check
+
+
+def run_battery_level(
+    design: Design, scenario: str, plant: PlantRun, manifest: Mapping[str, Any],
+    irs: list[BlockIR], step_for: Callable[[BlockIR], StepFn],
+    initial_for: Callable[[BlockIR], dict[str, int]], calibration: Mapping[str, int],
+    exe: Path | None = None, progress: Callable[[str], None] | None = None,
+) -> list[CommandCheck]:
+    """The three battery modes (compass, gyro azimuth, tilt) with their EEPROM log."""
+    say = progress or (lambda _m: None)
+    exe = exe or build()
+    by = {ir.instance: ir for ir in irs}
+    period_ms = 1000.0 / design.sampling.sample_rate_hz
+    keys = {p["key"] for p in manifest["chains"]["params"]}
+    rows = {k[4:]: v for k, v in _raw(plant).items()}
+    with tempfile.TemporaryDirectory(prefix="inclino-l5b-") as tmp:
+        root = Path(tmp)
+        csv_path = write_raw_csv(plant, root / f"{scenario}.csv", period_ms / 1000.0)
+        eeprom = root / "e.bin"
+        with VirtualDevice(csv_path, eeprom, root / "a.pty", "--speed", SPEED, exe=exe,
+                           paused=True) as dev, open_port(dev.port, timeout=30.0) as client:
+            dev.control("start")  # the calibration, stored over USB
+            client.drain(quiet_s=0.3, limit_s=3.0)
+            client.set_exact(True)
+            write_params(client, calibration)
+            stored = read_params(client, keys)
+        say(f"{scenario}: L5 battery modes")
+        trace = root / "reads.txt"
+        with VirtualDevice(csv_path, eeprom, root / "b.pty", "--speed", SPEED, "--usb", "0",
+                           "--trace-reads", str(trace), exe=exe, paused=True) as dev:
+            dev.control("start")
+            t = REST_SAMPLES * period_ms + 500.0
+            for _ in range(2):
+                t += MODE_SECONDS * 1000.0
+                _wait_sim(dev, t)
+                dev.control("press")
+            _wait_sim(dev, t + MODE_SECONDS * 1000.0)
+            dev.control("usb 1")
+            with open_port(dev.port, timeout=30.0) as client:
+                client.drain(quiet_s=0.5, limit_s=3.0)
+                client.set_exact(True)
+                records = _log_records(client)
+        reads = parse_trace(trace)
+    gyro_chain = manifest_chain(manifest, "gyro_offsets")
+    rest = run_chain_on(design, gyro_chain, by, step_for, initial_for,
+                        _rows_of(rows, reads.rest, None), stored)
+    params = dict(stored) | {f"gyro_offset_apply.g{a}_offset_cnt": rest.results[f"gyro_offset_{a}"]
+                             for a in "xyz"}
+    imu, mmc = [r[0] for r in reads.compass], [r[1] for r in reads.compass]
+    args = (design, manifest, by, step_for, initial_for, params)
+    checks = [check_mode(scenario, "compass", _mode_samples(records, "compass"),
+                         _rows_of(rows, imu, mmc), *args)]
+    gyro_rec = _mode_samples(records, "gyro_azimuth")
+    n_gyro_min = int(gyro_rec[-1]["index"]) + 1 if gyro_rec else 0
+    checks.append(check_mode(scenario, "gyro_azimuth", gyro_rec,
+                             _rows_of(rows, reads.after, None), *args))
+    # the tilt mode starts where the gyro-azimuth run ended: within the 10 samples
+    # after its last logged one (the tilt chain has no state: each candidate start is
+    # checked on every tilt record, exactly one must hold)
+    tilt_rec = _mode_samples(records, "tilt")
+    found = None
+    for start in range(n_gyro_min, n_gyro_min + APP_LOG_EVERY):
+        c = check_mode(scenario, "tilt", tilt_rec, _rows_of(rows, reads.after[start:], None),
+                       *args)
+        if c.ok:
+            found = c
+            break
+    checks.append(found or c)
+    return checks
+
+
+def _raw(plant: PlantRun) -> dict[str, NDArray[np.int64]]:
+    from inclino.models.system_run import raw_signals
+
+    return raw_signals(plant, np.int64)

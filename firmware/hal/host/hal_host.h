@@ -18,6 +18,7 @@
 #include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <stdio.h>
 
 #include "hal.h"
 
@@ -97,6 +98,9 @@ void hal_host_scenario_loop(bool loop);
 /* The row fed at simulated time t_ns, and its index. Without a scenario, the
  * constant sample set by hal_host_set_raw(). */
 size_t hal_host_scenario_row_at(uint64_t t_ns, hal_host_raw_t *out);
+/* Write every scenario row a simulated part delivers to f ("i|m|b,row" lines), or
+ * stop (NULL): the firmware-level test (L5) learns which row each read got. */
+void hal_host_trace_reads(FILE *f);
 /* Constant input (used when no scenario is loaded). */
 void hal_host_set_raw(const hal_host_raw_t *raw);
 
@@ -106,6 +110,14 @@ void hal_host_fault_clear(hal_host_device_t dev);
 hal_host_fault_t hal_host_fault_get(hal_host_device_t dev);
 /* Bytes of the page that reach the array when HAL_HOST_FAULT_POWER_LOSS hits. */
 void hal_host_eeprom_power_loss_bytes(uint16_t bytes);
+/* Power loss after `bytes` more data bytes reach the array, counted over
+ * any number of write cycles (0: the next write commits nothing); the part is
+ * then dead until hal_host_eeprom_power_restore (or a fault clear). */
+void hal_host_eeprom_power_loss_after(uint32_t bytes);
+/* Power back: the budget off, the part answering, bus state reset (the array persists). */
+void hal_host_eeprom_power_restore(void);
+/* True once a power loss has cut the part off. */
+bool hal_host_eeprom_dead(void);
 const char *hal_host_device_name(hal_host_device_t dev);
 const char *hal_host_fault_name(hal_host_fault_t fault);
 /* Parse "imu", "mmc", "bm", "eeprom" / "nack", "wrong_id", "stuck",
@@ -127,6 +139,7 @@ uint8_t *hal_host_eeprom_array(void);
 uint32_t hal_host_eeprom_write_cycles(void);
 uint32_t hal_host_eeprom_busy_nacks(void); /* address NACKs while a write cycle ran */
 uint16_t hal_host_eeprom_last_write_bytes(void); /* data bytes of the last page write */
+uint32_t hal_host_eeprom_bytes_committed(void); /* data bytes written into the array */
 void hal_host_eeprom_stats_clear(void);
 
 /* --- pins, ADC, power -------------------------------------------------------------- */
