@@ -19,7 +19,7 @@ from inclino.models.design import Design
 from numpy.typing import NDArray
 
 from .terminal_client import TerminalClient
-from .vdevice import STRONG_ERRORS, scenario_csv
+from .vdevice import SEGMENTS, STRONG_ERRORS, scenario_csv
 
 HEADINGS = tuple(range(0, 360, 45))
 TILTS = (15, 30, 45)
@@ -142,4 +142,12 @@ def predict(design: Design, csvs: dict[str, Path], batch: int = 500) -> list[Acc
             tilt = np.degrees(np.arccos(cal[:, 2] / np.linalg.norm(cal, axis=1)))
             tilt_err.append(float(np.mean(tilt) - _truth(csv, "truth_tilt_deg")))
         out.append(Accuracy(method, az_err, tilt_err))
+    return out
+
+
+def calibration_scenarios(out_dir: Path, sensors: str = STRONG_ERRORS) -> dict[str, Path]:
+    """Every scenario a calibration and its accuracy table need: the steps of
+    verification/vdevice.py SEGMENTS and the poses above."""
+    out = {k: scenario_csv(out_dir, k, v, sensors) for k, v in SEGMENTS.items()}
+    out.update(pose_scenarios(out_dir, sensors))
     return out

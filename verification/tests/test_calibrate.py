@@ -20,7 +20,7 @@ from inclino.verification import calibrate as C
 from inclino.verification import device_accuracy as A
 from inclino.verification import params as P
 from inclino.verification import terminal_client as tc
-from inclino.verification.vdevice import SEGMENTS, VirtualDevice, build, scenario_csv
+from inclino.verification.vdevice import VirtualDevice, build, scenario_csv
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -29,9 +29,8 @@ REPO = Path(__file__).resolve().parents[2]
 def csvs(tmp_path_factory) -> dict[str, Path]:
     build()
     d = tmp_path_factory.mktemp("cal")
-    out = {k: scenario_csv(d, k, v) for k, v in SEGMENTS.items()}
+    out = A.calibration_scenarios(d)
     # a slow turn: an eighth of a turn per 500-sample batch
-    out.update(A.pose_scenarios(d))
     out["slow_turn"] = scenario_csv(d, "slow_turn", 'kind = "turn_z"\nturns = 1\nramp_s = 0.5\n'
                                     'duration_s = 40\nlabel = "cal_turn"')
     return out

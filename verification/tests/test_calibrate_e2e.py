@@ -16,16 +16,19 @@ from inclino.verification import calibrate as C
 from inclino.verification import device_accuracy as A
 from inclino.verification import params as P
 from inclino.verification import terminal_client as tc
-from inclino.verification.vdevice import SEGMENTS, VirtualDevice, build, scenario_csv
+from inclino.verification.vdevice import VirtualDevice, build
+
+
+#: the device's clock paced at 5 simulated seconds per wall second: `w` gives up
+#: after 10 s (simulated) without a line, and a host on a loaded machine may take
+#: a wall second or more between BEGIN w and its lines
+PACED = ("--speed", "5")
 
 
 @pytest.fixture(scope="module")
 def csvs(tmp_path_factory) -> dict[str, Path]:
     build()
-    d = tmp_path_factory.mktemp("e2e")
-    out = {k: scenario_csv(d, k, v) for k, v in SEGMENTS.items()}
-    out.update(A.pose_scenarios(d))
-    return out
+    return A.calibration_scenarios(tmp_path_factory.mktemp("e2e"))
 
 
 class Guide:
@@ -56,7 +59,7 @@ def stored(c: tc.TerminalClient) -> dict[str, str]:
 
 def test_write_read_back_power_cycle(csvs, tmp_path):
     eeprom = tmp_path / "eeprom.bin"
-    dev = VirtualDevice(csvs["flat"], eeprom, tmp_path / "tty")
+    dev = VirtualDevice(csvs["flat"], eeprom, tmp_path / "tty", *PACED)
     try:
         with tc.open_port(dev.port) as c:
             cal = C.calibrate(c, Guide(dev, csvs), load_design())
@@ -65,7 +68,7 @@ def test_write_read_back_power_cycle(csvs, tmp_path):
             kept = stored(c)
     finally:
         dev.kill()  # power cut
-    dev = VirtualDevice(csvs["flat"], eeprom, tmp_path / "tty")
+    dev = VirtualDevice(csvs["flat"], eeprom, tmp_path / "tty", *PACED)
     try:
         with tc.open_port(dev.port) as c:
             after = stored(c)
@@ -85,7 +88,7 @@ def test_refused_writes_keep_the_stored_calibration(csvs, tmp_path):
     fm = P.param_formats()
     good = {"accel_calibrate.scale_x": fm["accel_calibrate.scale_x"].to_raw(1.01),
             "gyro_offset_apply.gz_offset_cnt": fm["gyro_offset_apply.gz_offset_cnt"].to_raw(3.5)}
-    dev = VirtualDevice(csvs["flat"], tmp_path / "eeprom.bin", tmp_path / "tty")
+    dev = VirtualDevice(csvs["flat"], tmp_path / "eeprom.bin", tmp_path / "tty", *PACED)
     try:
         with tc.open_port(dev.port) as c:
             P.write_params(c, good)
@@ -125,7 +128,7 @@ def test_refused_writes_keep_the_stored_calibration(csvs, tmp_path):
 def test_device_killed_mid_write_keeps_the_old_calibration(csvs, tmp_path):
     fm = P.param_formats()
     eeprom = tmp_path / "eeprom.bin"
-    dev = VirtualDevice(csvs["flat"], eeprom, tmp_path / "tty")
+    dev = VirtualDevice(csvs["flat"], eeprom, tmp_path / "tty", *PACED)
     try:
         with tc.open_port(dev.port) as c:
             sy = fm["accel_calibrate.scale_y"]
@@ -138,7 +141,7 @@ def test_device_killed_mid_write_keeps_the_old_calibration(csvs, tmp_path):
             time.sleep(0.2)
     finally:
         dev.kill()  # before the crc line: nothing may be stored
-    dev = VirtualDevice(csvs["flat"], eeprom, tmp_path / "tty")
+    dev = VirtualDevice(csvs["flat"], eeprom, tmp_path / "tty", *PACED)
     try:
         with tc.open_port(dev.port) as c:
             assert stored(c)["accel_calibrate.scale_y"] == base["accel_calibrate.scale_y"]
@@ -163,7 +166,7 @@ def test_host_fit_against_the_boards_own_method(csvs, tmp_path, capsys):
     the predicted margin. The tilt: the six-position fit removes offsets and scales
     but not the misalignment, which the per-axis k would fold into its offsets near
     flat: the model predicts 0.34 deg against 0.23 deg for k on these small tilts."""
-    dev = VirtualDevice(csvs["flat"], tmp_path / "eeprom.bin", tmp_path / "tty")
+    dev = VirtualDevice(csvs["flat"], tmp_path / "eeprom.bin", tmp_path / "tty", *PACED)
     try:
         with tc.open_port(dev.port) as c:
             def pose(p: str) -> None:
