@@ -18,7 +18,6 @@ from inclino.verification import params as P
 from inclino.verification import terminal_client as tc
 from inclino.verification.vdevice import VirtualDevice, build
 
-
 #: the device's clock paced at 5 simulated seconds per wall second: `w` gives up
 #: after 10 s (simulated) without a line, and a host on a loaded machine may take
 #: a wall second or more between BEGIN w and its lines
