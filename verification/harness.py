@@ -143,14 +143,14 @@ def verify(
                 raise
             skipped("verify: level L3 (simavr)", f"cannot import verification.l3: {e}")
     rows: list[Row] = []
-    exe = None
-    if l5:
-        from .firmware_level import build_device
-
-        say("L5: the virtual device against the generated code verified")
-        exe = build_device(gen, build_dir / "firmware")
+    exe: Path | None = None
     try:
         for sc in scenarios:
+            if l5 and exe is None:
+                from .firmware_level import build_device
+
+                say("L5: the virtual device built against the generated code verified")
+                exe = build_device(gen, build_dir / "firmware")
             plant = run_plant(load_scenario(sc), design)
             say(f"{sc}: {plant.trace.n} samples: L1")
             r1 = run_chain(design, exp.irs, plant, step_for=lambda ir: twins[ir.instance].step)

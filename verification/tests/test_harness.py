@@ -26,7 +26,7 @@ def exp(design):
 
 
 def test_smoke_passes_every_row_and_writes_json(design, exp, tmp_path):
-    rows = harness.verify(design, ["smoke"], tmp_path / "b", exp=exp, l3=False)
+    rows = harness.verify(design, ["smoke"], tmp_path / "b", exp=exp, l3=False, l5=False)
     assert {r.instance for r in rows} == {ir.instance for ir in exp.irs}
     assert all(r.ok and r.l1_l2 for r in rows)
     assert all(r.max_error <= 1.0 + 1e-9 for r in rows)

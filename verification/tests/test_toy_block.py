@@ -79,7 +79,7 @@ def test_generate_verify_accuracy_and_report_take_the_toy_block(design: Design,
     entry = next(b for b in blocks if b["instance"] == TOY)
     assert entry["inputs"][0]["source"] == "attitude.tilt_deg"
 
-    rows = harness.verify(design, ["smoke"], tmp_path / "verify", exp, l3=False)
+    rows = harness.verify(design, ["smoke"], tmp_path / "verify", exp, l3=False, l5=False)
     toy_rows = [r for r in rows if r.instance == TOY]
     assert toy_rows and all(r.ok and r.l1_l2 for r in toy_rows), toy_rows
     assert toy_rows[0].samples > 0
