@@ -32,6 +32,7 @@ from inclino.models.design import Design
 from inclino.models.plant.scenario import PlantRun, list_scenarios, load_scenario, run_plant
 
 from .levels import ChainRun, StepFn, float_model_errors, run_chain
+from .strict import skipped
 
 #: scenarios short enough for every `make test`
 SHORT_SAMPLES = 2500
@@ -134,18 +135,22 @@ def verify(
                 l3_ctx = l3mod.build_l3(gen, build_dir / "l3", exp.irs)
             elif l3:
                 raise RuntimeError("L3 requested but avr-gcc/simavr/libsimavr are missing")
-        except ImportError:
+            else:
+                skipped("verify: level L3 (simavr)",
+                        "missing " + "; ".join(l3mod.missing_tools() or ["libsimavr"]))
+        except ImportError as e:
             if l3:
                 raise
+            skipped("verify: level L3 (simavr)", f"cannot import verification.l3: {e}")
     rows: list[Row] = []
-    exe = None
-    if l5:
-        from .firmware_level import build_device
-
-        say("L5: the virtual device against the generated code verified")
-        exe = build_device(gen, build_dir / "firmware")
+    exe: Path | None = None
     try:
         for sc in scenarios:
+            if l5 and exe is None:
+                from .firmware_level import build_device
+
+                say("L5: the virtual device built against the generated code verified")
+                exe = build_device(gen, build_dir / "firmware")
             plant = run_plant(load_scenario(sc), design)
             say(f"{sc}: {plant.trace.n} samples: L1")
             r1 = run_chain(design, exp.irs, plant, step_for=lambda ir: twins[ir.instance].step)

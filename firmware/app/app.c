@@ -44,7 +44,7 @@ static void banner(void)
 {
     const app_sensor_status_t *st = app_sensors_status();
     app_line_t l;
-    (void)app_out_str("INFO inclino ready: commands a..p, s (print calibration), r (reset calibration)");
+    (void)app_out_str("INFO inclino ready: commands a..p, s (print calibration), r (reset calibration), ? (help)");
     banner_part("iim42652", st->imu);
     banner_part("mmc5633", st->mmc);
     banner_part("bm1422", st->bm);
@@ -110,6 +110,7 @@ void app_init(void)
 {
     app_out_init();
     hal_sample_timer_start(APP_SAMPLE_PERIOD_US);
+    app_log_power_up(); /* hal_millis counts from 0 again: a marker goes before the next records */
     start_up();
 }
 

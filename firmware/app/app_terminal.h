@@ -5,7 +5,11 @@
  * Input rules (USB CDC, any terminal program or pyserial):
  *   - A command is one letter on a line of its own; a line ends at CR or LF
  *     (CRLF, LFCR and empty lines are ignored). Spaces and tabs around the
- *     letter are ignored.
+ *     letter are ignored and do not count toward the line limit (blanks
+ *     inside a line do, as one space each).
+ *   - Input is read one byte at a time and not at all while a command that
+ *     has started has not printed its BEGIN yet: an answer to what follows
+ *     (ERR busy, a stop) always comes after that BEGIN.
  *   - Commands: a..p as docs/device.md 3.2, plus s, r, w, t, x and ? (app_cmd.h).
  *   - While `t` or `w` runs, every line (up to APP_TERM_DATA_LINE_MAX bytes)
  *     goes to that command as data (app_cmd_line), not as a command.
@@ -51,6 +55,7 @@ typedef struct {
     bool nonprintable;
     uint8_t bad_byte;
     bool prev_was_eol;
+    uint8_t blanks; /* blanks after the text, held back (saturates at 255) */
 } app_term_parser_t;
 
 void app_term_parser_init(app_term_parser_t *p);
