@@ -175,34 +175,33 @@ static void test_a_corrupt_block_fails_its_crc_and_gives_defaults(void)
     assert_defaults(&back);
 }
 
-static void test_another_layout_version_is_not_loaded(void)
+/* A valid block with byte `at` set to v and its CRC made consistent, stored at addr. */
+static void store_block_with(uint16_t at, uint8_t v, uint32_t addr)
 {
     const app_cal_t c = sample_cal(1);
     uint8_t b[APP_CAL_BLOCK_BYTES];
     uint16_t crc;
-    app_cal_t back;
     app_cal_encode(&c, 1u, b);
-    b[4] = (uint8_t)(APP_CAL_VERSION + 1u);
-    crc = app_crc16(b, (uint16_t)(APP_CAL_BLOCK_BYTES - 2u)); /* consistent, of a future version */
+    b[at] = v;
+    crc = app_crc16(b, (uint16_t)(APP_CAL_BLOCK_BYTES - 2u));
     b[APP_CAL_BLOCK_BYTES - 2u] = (uint8_t)(crc & 0xFFu);
     b[APP_CAL_BLOCK_BYTES - 1u] = (uint8_t)(crc >> 8u);
-    memcpy(&fake_drv.eeprom[APP_CAL_SLOT_B_ADDR], b, sizeof b);
+    memcpy(&fake_drv.eeprom[addr], b, sizeof b);
+}
+
+static void test_another_layout_version_is_not_loaded(void)
+{
+    app_cal_t back;
+    store_block_with(4u, (uint8_t)(APP_CAL_VERSION + 1u), APP_CAL_SLOT_B_ADDR); /* a future version */
     TEST_ASSERT_EQUAL(APP_CAL_SRC_CORRUPT, app_calstore_load(&back));
     TEST_ASSERT_EQUAL(APP_CAL_SLOT_BAD_VERSION, app_calstore_slot_state(1u));
 }
 
 static void test_a_block_of_another_design_is_refused_by_name(void)
 {
-    const app_cal_t c = sample_cal(1);
-    uint8_t b[APP_CAL_BLOCK_BYTES];
-    uint16_t crc;
     app_cal_t back;
-    app_cal_encode(&c, 1u, b);
-    b[8] = (uint8_t)(b[8] ^ 0x01u); /* another parameter layout, consistent CRC */
-    crc = app_crc16(b, (uint16_t)(APP_CAL_BLOCK_BYTES - 2u));
-    b[APP_CAL_BLOCK_BYTES - 2u] = (uint8_t)(crc & 0xFFu);
-    b[APP_CAL_BLOCK_BYTES - 1u] = (uint8_t)(crc >> 8u);
-    memcpy(&fake_drv.eeprom[APP_CAL_SLOT_A_ADDR], b, sizeof b);
+    store_block_with(8u, (uint8_t)((INC_PARAMS_LAYOUT & 0xFFu) ^ 0x01u),
+                     APP_CAL_SLOT_A_ADDR); /* another parameter layout */
     TEST_ASSERT_EQUAL(APP_CAL_SRC_OTHER_LAYOUT, app_calstore_load(&back));
     TEST_ASSERT_EQUAL(APP_CAL_SLOT_BAD_LAYOUT, app_calstore_slot_state(0u));
     TEST_ASSERT_EQUAL_STRING("defaults_stored_block_of_another_design",
