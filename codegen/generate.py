@@ -147,6 +147,8 @@ def manifest(design: Design, irs: list[BlockIR], insts: list[Instance]) -> dict[
                 ],
                 "outputs": [_signal_json(s) for s in ir.outputs],
                 "operating": ir.operating,
+                # the most steps after init the state ranges hold for (None: any)
+                **({"max_steps": inst.max_steps} if inst.max_steps is not None else {}),
                 "ops": len(ir.ops),
                 "kernels": sorted(ir.kernels),
                 "notes": ir.notes,

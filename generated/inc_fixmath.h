@@ -58,8 +58,10 @@
  * It keeps a shift by whole bytes from being merged with the rest of the
  * shift into one shift by the sum, which avr-gcc at -Os runs as a loop of
  * one bit per step: split, the bytes are register moves.
+ * Under Frama-C (__FRAMAC__) it is nothing too: the asm leaves v as it is,
+ * but Eva would take it as writing any value to v.
  */
-#if defined(__GNUC__)
+#if defined(__GNUC__) && !defined(__FRAMAC__)
 /* clang-format off */
 #define INC_KEEP(v) __asm__("" : "+r"(v))
 /* clang-format on */

@@ -68,6 +68,10 @@ class Instance:
             root under the operating conditions, or 0 (none known); with it the
             root's rounding is a relative error, which an atan2 tolerates well.
         operating: the condition each radius assumes, in words (for the manifest).
+        max_steps: the most steps after ``init`` the state ranges hold for (an
+            accumulator's operating condition), or None when they hold for any
+            number (the manifest's ``max_steps``; ``inclino prove`` analyses such
+            a block as init followed by that many steps).
         initial_state: state output -> value before the first step (default 0).
         defaults: parameter -> value used when no calibration is stored (connected
             parameters; a free parameter carries its own default).
@@ -91,6 +95,7 @@ class Instance:
     atan2_min_radius: tuple[float, ...] = ()
     sqrt_min: tuple[float, ...] = ()
     operating: str = ""
+    max_steps: int | None = None
     initial_state: dict[str, float] = field(default_factory=dict)
     defaults: dict[str, float] = field(default_factory=dict)
     phase: str = "sample"
@@ -137,6 +142,7 @@ def system(design: Design) -> list[Instance]:
             phase="still",
             operating=f"it runs for at most {int(n_max)} samples per batch "
             "(sampling.calibration_samples; the state ranges assume it)",
+            max_steps=int(n_max),
         )
 
     out.append(accumulate("accel_offset_accumulate", "accel"))
