@@ -517,6 +517,10 @@ py-test: firmware-host
 # prerequisite line here, since that rule's list is expanded where it stands).
 retune-build: firmware-host
 
+include mk/prove.mk
+include mk/fuzz.mk
+include mk/coverage.mk
+
 # ---------------------------------------------------------------------------
 
 .PHONY: clean distclean
