@@ -224,6 +224,34 @@ def cmd_verify(args: argparse.Namespace) -> int:
     return 0 if all(r.ok for r in rows) else 1
 
 
+def cmd_prove(args: argparse.Namespace) -> int:
+    """Frama-C Eva over every generated block, the kernels and the parsers."""
+    from pathlib import Path
+
+    from .verification import prove
+
+    say = _progress(args.quiet)
+    work = Path(args.out)
+    try:
+        version = prove.frama_c_version()
+        say(f"prove: {version.splitlines()[0] if version else 'frama-c'}")
+        results = prove.prove_all(work, only=args.only, progress=say,
+                                  firmware=not args.no_firmware)
+    except prove.ProveError as exc:
+        print(f"inclino: error: {exc}", file=sys.stderr)
+        return 2
+    print(prove.table(results))
+    bad = [r.name for r in results if not r.ok]
+    total = sum(r.seconds for r in results)
+    alarms = sum(len(r.alarms) for r in results)
+    print(f"prove: {len(results) - len(bad)} of {len(results)} proved, {alarms} alarm(s), "
+          f"{total:.1f} s of Eva" + (f"; not proved: {', '.join(bad)}" if bad else ""))
+    json_path = Path(args.json) if args.json else work / "prove.json"
+    prove.write_json(results, json_path, version)
+    say(f"wrote {json_path}")
+    return 0 if not bad else 1
+
+
 def cmd_vectors(args: argparse.Namespace) -> int:
     from pathlib import Path
 
@@ -382,6 +410,15 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--l3", choices=("auto", "yes", "no"), default="auto",
                     help="run L3 in simavr: when installed (auto), required, or not")
     sp.add_argument("--build-dir", metavar="DIR", help="keep the builds here")
+    sp.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    sp = add("prove", cmd_prove, "Frama-C Eva (16-bit int): every generated block over its "
+             "declared ranges, the kernels, the firmware's parsers")
+    sp.add_argument("--out", metavar="DIR", default="build/prove",
+                    help="drivers, logs and prove.json (default build/prove)")
+    sp.add_argument("--json", metavar="FILE", help="the results as JSON (default OUT/prove.json)")
+    sp.add_argument("--only", action="append", metavar="NAME",
+                    help="a block, chain, inc_kernels or firmware driver (repeatable)")
+    sp.add_argument("--no-firmware", action="store_true", help="only the generated code")
     sp.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     sp = add("accuracy", cmd_accuracy,
              "accuracy against the truth on the device's tests, next to the original and peers")

@@ -233,8 +233,9 @@ class Interval:
     hi: int | None
 
     def text(self) -> str:
-        f = (lambda v, d: d if v is None else str(v))
-        return f"[{f(self.lo, '--')}..{f(self.hi, '--')}]"
+        lo = "--" if self.lo is None else str(self.lo)
+        hi = "--" if self.hi is None else str(self.hi)
+        return f"[{lo}..{hi}]"
 
     def within(self, lo: int, hi: int) -> bool:
         return self.lo is not None and self.hi is not None and lo <= self.lo and self.hi <= hi
@@ -267,6 +268,7 @@ class Result:
     seconds: float
     alarms: list[dict[str, str]] = field(default_factory=list)
     unproved: list[dict[str, str]] = field(default_factory=list)  # non-alarm properties
+    explained: list[dict[str, str]] = field(default_factory=list)  # false alarms, each why
     outputs: list[OutputCheck] = field(default_factory=list)
     shown: dict[str, Interval] = field(default_factory=dict)
     error: str = ""
@@ -290,6 +292,7 @@ class Result:
             "error": self.error,
             "alarms": self.alarms,
             "unproved": self.unproved,
+            "explained": self.explained,
             "outputs": [
                 {
                     "name": o.name,
@@ -549,6 +552,24 @@ def prove_kernels(work: Path, gen_dir: Path = GENERATED) -> Result:
     return res
 
 
+def explained_alarms(path: Path) -> dict[tuple[str, str], str]:
+    """``<file>:<line> <alarm kind> <reason>`` lines (``#`` comments): alarms of a
+    firmware driver shown not to occur, each with the reason (a false alarm of the
+    analysis' precision). A listed alarm that Eva no longer raises is harmless."""
+    out: dict[tuple[str, str], str] = {}
+    if not path.exists():
+        return out
+    for n, line in enumerate(path.read_text().splitlines(), start=1):
+        line = line.strip()
+        if not line or line.startswith("#"):
+            continue
+        parts = line.split(None, 2)
+        if len(parts) < 3:
+            raise ProveError(f"{path.name}:{n}: expected '<file>:<line> <kind> <reason>'")
+        out[(parts[0], parts[1])] = parts[2]
+    return out
+
+
 def firmware_drivers(folder: Path = FIRMWARE_PROVE) -> list[Path]:
     return sorted(folder.glob("eva_*.c"))
 
@@ -570,7 +591,7 @@ def prove_firmware(driver: Path, work: Path) -> Result:
         inc = [root / p for p in ("generated", "firmware/hal", "firmware/drivers",
                                   "firmware/app", "firmware/prove")]
         head = driver.read_text()[:2000]
-        extra = tuple(re.findall(r"eva-option:\s*(\S+)", head))
+        extra = tuple(o for line in re.findall(r"eva-option:(.*)", head) for o in line.split())
         log, rows, res.seconds = run_eva([driver, *srcs], work / "out", f"fw_{name}", inc, extra)
     except (ProveError, OSError) as exc:
         res.error = str(exc)
@@ -579,6 +600,13 @@ def prove_firmware(driver: Path, work: Path) -> Result:
     res.alarms, res.unproved, ranges = classify(rows, tags)
     res.shown = parse_shown(log)
     res.error = _degenerate(log) or _summary_check(log, res.alarms, name)
+    why = explained_alarms(driver.with_suffix(".explained"))
+    for a in res.alarms:
+        reason = why.get((a["where"], a["kind"]))
+        if reason:
+            a["explained"] = reason
+    res.explained = [a for a in res.alarms if a.get("explained")]
+    res.alarms = [a for a in res.alarms if not a.get("explained")]
     for tag in tags.values():
         ranges.setdefault(tag, "missing")
     for tag, status in sorted(ranges.items()):
@@ -612,7 +640,8 @@ def table(results: list[Result]) -> str:
     for r in results:
         outs = [output_text(o) for o in r.outputs] or [
             f"{k} {v.text()}" for k, v in r.shown.items()] or ["-"]
-        alarms = "ERR" if r.error else str(len(r.alarms))
+        alarms = "ERR" if r.error else str(len(r.alarms)) + (
+            f"+{len(r.explained)}e" if r.explained else "")
         lines.append(f"{r.name:<28} {r.kind:<8} {r.analysis:<22} {alarms:>6} "
                      f"{r.seconds:>6.1f}  {outs[0]}")
         lines += [f"{'':<75}{o}" for o in outs[1:]]
@@ -621,6 +650,8 @@ def table(results: list[Result]) -> str:
         for a in r.alarms + r.unproved:
             lines.append(f"    {a['status']}: {a['kind']} at {a['where']} ({a['function']}): "
                          f"{a['property']}")
+        for a in r.explained:
+            lines.append(f"    explained: {a['kind']} at {a['where']}: {a['explained']}")
     return "\n".join(lines)
 
 

@@ -88,7 +88,9 @@ app_term_event_t app_term_parser_feed(app_term_parser_t *p, uint8_t byte, char *
         p->text[0] = '\0';
         return APP_TERM_NONE;
     }
-    p->text[p->len] = (char)byte;
+    /* a byte past 0x7F would make an implementation-defined char: such a line is
+     * reported as non-printable (bad_byte keeps the byte), its text is not shown */
+    p->text[p->len] = (char)(byte & 0x7Fu);
     p->len = (uint8_t)(p->len + 1u);
     p->text[p->len] = '\0';
     return APP_TERM_NONE;
