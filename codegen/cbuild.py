@@ -29,6 +29,9 @@ WARNING_FLAGS: tuple[str, ...] = (
     "-Werror",
 )
 HOST_CC = os.environ.get("HOST_CC", "gcc")
+#: extra host compiler flags for every build here, after the others (`make coverage`
+#: sets "-O0 --coverage": gcov counts of the L2 library the back-to-back run loads)
+HOST_EXTRA_CFLAGS: tuple[str, ...] = tuple(os.environ.get("INCLINO_HOST_CFLAGS", "").split())
 AVR_CC = os.environ.get("AVR_CC", "avr-gcc")
 AVR_MCU = os.environ.get("AVR_MCU", "atmega1284p")
 
@@ -88,6 +91,7 @@ def build_shared(
         *WARNING_FLAGS,
         *_include_flags(include_dirs),
         *extra_flags,
+        *HOST_EXTRA_CFLAGS,
         *(str(s) for s in sources),
         "-o",
         str(lib),
@@ -120,6 +124,7 @@ def build_executable(
         *WARNING_FLAGS,
         *_include_flags(include_dirs),
         *extra_flags,
+        *HOST_EXTRA_CFLAGS,
         *(str(s) for s in sources),
         "-o",
         str(exe),

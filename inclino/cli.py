@@ -252,6 +252,41 @@ def cmd_prove(args: argparse.Namespace) -> int:
     return 0 if not bad else 1
 
 
+def cmd_coverage(args: argparse.Namespace) -> int:
+    """Line and branch coverage of generated/ (L2 in verify) and firmware/app (C tests)."""
+    import json
+    from pathlib import Path
+
+    import inclino
+
+    from .verification import coverage as cov
+
+    root = inclino.REPO_ROOT
+    l2 = Path(args.l2_dir).resolve()
+    try:
+        l2_rel = l2.relative_to(root).as_posix()
+    except ValueError:
+        print(f"inclino: error: --l2-dir {args.l2_dir} is not inside {root}", file=sys.stderr)
+        return 2
+    try:
+        groups = [
+            cov.group_from(cov.gcovr_json(l2, f"{l2_rel}/generated/", root), "generated",
+                           f"{l2_rel}/", root),
+            cov.group_from(cov.gcovr_json(Path(args.fw_dir).resolve(), "firmware/app/", root),
+                           "firmware/app", "", root),
+        ]
+    except cov.CoverageError as exc:
+        print(f"inclino: error: {exc}", file=sys.stderr)
+        return 2
+    print(cov.table(groups))
+    print(cov.untaken_text(groups[0], limit=args.list))
+    out = Path(args.json)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(cov.to_json(groups, {"verify": args.what}), indent=1) + "\n")
+    print(f"wrote {out}")
+    return 0
+
+
 def cmd_vectors(args: argparse.Namespace) -> int:
     from pathlib import Path
 
@@ -420,6 +455,17 @@ def build_parser() -> argparse.ArgumentParser:
                     help="a block, chain, inc_kernels or firmware driver (repeatable)")
     sp.add_argument("--no-firmware", action="store_true", help="only the generated code")
     sp.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    sp = add("coverage", cmd_coverage, "line and branch coverage (gcov data via gcovr) of "
+             "generated/ in the back-to-back run and of firmware/app in its tests")
+    sp.add_argument("--l2-dir", required=True, metavar="DIR",
+                    help="the verify --build-dir whose L2 library was built with --coverage")
+    sp.add_argument("--fw-dir", required=True, metavar="DIR",
+                    help="the firmware test build with --coverage")
+    sp.add_argument("--json", metavar="FILE", default="build/coverage/coverage.json")
+    sp.add_argument("--what", default="inclino verify", help="what ran (for the report)")
+    sp.add_argument("--list", type=int, default=40, metavar="N",
+                    help="list at most N untaken branches of generated/ (default 40; all in "
+                    "the JSON)")
     sp = add("accuracy", cmd_accuracy,
              "accuracy against the truth on the device's tests, next to the original and peers")
     sp.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
