@@ -82,6 +82,20 @@ def _tune_note(tune_json: Path | None) -> str:
             "has no `inclino tune` command to produce one.")
 
 
+#: written by `make coverage` and `make prove`; the report shows them when present
+COVERAGE_JSON = inclino.REPO_ROOT / "build" / "coverage" / "coverage.json"
+PROVE_JSON = inclino.REPO_ROOT / "build" / "prove" / "prove.json"
+
+
+def _optional_json(path: Path) -> Any:
+    import json
+
+    try:
+        return json.loads(path.read_text()) if path.exists() else None
+    except (OSError, ValueError):
+        return None
+
+
 def collect(
     design: Design,
     tune_json: Path | None = None,
@@ -136,7 +150,8 @@ def collect(
                      f"{design.source}: run `inclino generate`")
     return ReportData(design, git_revision(), quick, device_facts(design), graph,
                       raw_channel_summary(design), blocks, flt, tune, _tune_note(tune_json),
-                      cal, acc, peers, dict(runs), fixed, cost, ver, notes)
+                      cal, acc, peers, dict(runs), fixed, cost, ver, notes,
+                      coverage=_optional_json(COVERAGE_JSON), prove=_optional_json(PROVE_JSON))
 
 
 def _num(x: Any, digits: int = 4) -> str:

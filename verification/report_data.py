@@ -689,6 +689,10 @@ class ReportData:
     cost: Any  # verification.code_cost.AvrCost
     verify: VerifyDoc
     notes: list[str] = field(default_factory=list)
+    # build/coverage/coverage.json (make coverage) and build/prove/prove.json
+    # (make prove) when they exist, else None
+    coverage: Any = None
+    prove: Any = None
 
 
 def raw_channel_summary(design: Design) -> dict[str, str]:
