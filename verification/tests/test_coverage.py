@@ -10,7 +10,8 @@ from inclino.verification import coverage as cov
 def test_group_from_counts_and_lists_untaken_branches(tmp_path: Path) -> None:
     src = tmp_path / "build" / "l2" / "generated" / "inc_x.c"
     src.parent.mkdir(parents=True)
-    src.write_text("int f(int a)\n{\n    if (a > 3) {\n        return 1;\n    }\n    return 0;\n}\n")
+    src.write_text("int f(int a)\n{\n    if (a > 3) {\n        return 1;\n    }\n"
+                   "    return 0;\n}\n")
     data = {"files": [{"file": "build/l2/generated/inc_x.c", "lines": [
         {"line_number": 3, "count": 5, "function_name": "f", "branches": [
             {"branchno": 0, "count": 5}, {"branchno": 1, "count": 0}]},

@@ -12,7 +12,6 @@ import shutil
 from pathlib import Path
 
 import pytest
-
 from inclino.verification import prove
 
 MANIFEST = prove.GENERATED / "manifest.json"
