@@ -277,6 +277,8 @@ INC_INLINE int32_t inc_wrap_s32(uint32_t u)
  */
 INC_INLINE int32_t inc_lsl32(int32_t x, uint8_t n)
 {
+    /*@ split x < 0; */ /* Frama-C Eva: each sign on its own (the unsigned bits
+                           of a negative x are then one interval), no code */
     return inc_wrap_s32(inc_shl32u((uint32_t)x, n));
 }
 

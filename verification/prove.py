@@ -41,6 +41,9 @@ import inclino
 
 GENERATED = inclino.REPO_ROOT / "generated"
 FIRMWARE_PROVE = inclino.REPO_ROOT / "firmware" / "prove"
+#: false alarms of the generated code and output ranges Eva's intervals cannot show,
+#: each with the reason (explained_alarms); every other alarm fails
+GENERATED_EXPLAINED = inclino.REPO_ROOT / "verification" / "prove_explained.txt"
 FRAMA_C = "frama-c"
 
 #: the options of every analysis
@@ -153,14 +156,15 @@ def block_driver(entry: dict[str, Any]) -> dict[str, Any]:
     # then one interval, not the whole type. Inputs first, then states, then
     # at most MAX_SPLITS of them (2^MAX_SPLITS states at most). Parameters are not
     # split: they enter products, where a split does not help and costs time.
-    budget = MAX_SPLITS
+    # The analysis of `max_steps` runs splits nothing: its states multiply per step.
+    steps = entry.get("max_steps")
+    budget = 0 if steps else MAX_SPLITS
     for sig in (*inputs, *states):
         sig["split"] = budget > 0 and CTYPES[sig["ctype"]][1] and sig["lo"] < 0 < sig["hi"]
         budget -= int(sig["split"])
     for sig in params:
         sig["split"] = False
     args = (["&state"] if states else []) + (["&params"] if params else []) + ["&in", "&out"]
-    steps = entry.get("max_steps")
     if steps is not None and not fns.get("init"):
         raise ProveError(f"manifest entry {instance!r}: max_steps without an init function")
     headers = [f for f in entry.get("files") or [] if f.endswith(".h")] or [f"{prefix}.h"]
@@ -250,14 +254,19 @@ class OutputCheck:
     scale: float
     computed: Interval | None
     status: str  # of the range_out_ assertion
+    explained: str = ""  # why the declared range holds where Eva's interval is wider
 
     @property
-    def ok(self) -> bool:
+    def proved(self) -> bool:
         return (
             self.status == "Valid"
             and self.computed is not None
             and self.computed.within(*self.declared)
         )
+
+    @property
+    def ok(self) -> bool:
+        return self.proved or (bool(self.explained) and self.computed is not None)
 
 
 @dataclass
@@ -305,6 +314,8 @@ class Result:
                         for v in (o.computed.lo, o.computed.hi)
                     ],
                     "status": o.status,
+                    "proved": o.proved,
+                    "explained": o.explained,
                     "ok": o.ok,
                 }
                 for o in self.outputs
@@ -518,10 +529,18 @@ def prove_entry(entry: dict[str, Any], manifest: dict[str, Any], work: Path,
     res.error = _degenerate(log) or _summary_check(log, res.alarms, name)
     for tag in tags.values():
         ranges.setdefault(tag, "missing")
+    why = explained_alarms(GENERATED_EXPLAINED)
+    for a in res.alarms:
+        reason = why.get((a["where"], a["kind"]))
+        if reason:
+            a["explained"] = reason
+    res.explained = [a for a in res.alarms if a.get("explained")]
+    res.alarms = [a for a in res.alarms if not a.get("explained")]
     for o in d["outputs"]:
         res.outputs.append(OutputCheck(
             o["field"], (o["lo"], o["hi"]), tuple(o["declared"]), o["unit"], o["scale"],
             res.shown.get(f"out_{o['field']}"), ranges.get(f"range_out_{o['field']}", "missing"),
+            why.get((f"{name}.{o['field']}", "output_range"), ""),
         ))
     for tag, status in sorted(ranges.items()):
         if not tag.startswith("range_out_") and status != "Valid":
@@ -553,9 +572,11 @@ def prove_kernels(work: Path, gen_dir: Path = GENERATED) -> Result:
 
 
 def explained_alarms(path: Path) -> dict[tuple[str, str], str]:
-    """``<file>:<line> <alarm kind> <reason>`` lines (``#`` comments): alarms of a
-    firmware driver shown not to occur, each with the reason (a false alarm of the
-    analysis' precision). A listed alarm that Eva no longer raises is harmless."""
+    """``<file>:<line> <alarm kind> <reason>`` lines (``#`` comments): alarms shown not
+    to occur, each with the reason (a false alarm of the analysis' precision); also
+    ``<instance>.<output> output_range <reason>`` for a declared output range that
+    holds although Eva's interval is wider. A listed alarm that Eva no longer raises
+    is harmless; a changed line of generated code makes its alarm count again."""
     out: dict[tuple[str, str], str] = {}
     if not path.exists():
         return out
@@ -629,7 +650,8 @@ def output_text(o: OutputCheck) -> str:
     comp = "?" if o.computed is None else (
         "[" + ("--" if o.computed.lo is None else _g(o.computed.lo * o.scale)) + ", "
         + ("--" if o.computed.hi is None else _g(o.computed.hi * o.scale)) + "]")
-    mark = "ok" if o.ok else "OUTSIDE" if o.status != "missing" else "MISSING"
+    mark = ("ok" if o.proved else "explained" if o.ok else
+            "OUTSIDE" if o.status != "missing" else "MISSING")
     return (f"{o.name} {comp} in [{_g(o.declared_real[0])}, {_g(o.declared_real[1])}]"
             f" {o.unit} {mark}")
 
@@ -652,6 +674,9 @@ def table(results: list[Result]) -> str:
                          f"{a['property']}")
         for a in r.explained:
             lines.append(f"    explained: {a['kind']} at {a['where']}: {a['explained']}")
+        for o in r.outputs:
+            if o.explained and not o.proved:
+                lines.append(f"    explained: {r.name}.{o.name} range: {o.explained}")
     return "\n".join(lines)
 
 
