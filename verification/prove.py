@@ -74,7 +74,7 @@ CTYPES = {
     "int32_t": (32, True), "uint32_t": (32, False),
 }
 #: signed driver values split by sign (block_driver)
-MAX_SPLITS = 0
+MAX_SPLITS = 4
 #: a real range bound this close (in LSB) to an integer is that integer (float noise)
 LSB_TOL = 1e-6
 
