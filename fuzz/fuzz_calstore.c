@@ -6,7 +6,7 @@
  * 0xFF). app_calstore_load reads both slots. Checked, besides ASan/UBSan:
  *   - the state it gives each slot is what app_cal_decode says of that slot;
  *   - a loaded calibration is a valid slot's, the newer one when both are
- *     valid, and encodes back to the stored 60 bytes (byte 9, reserved, is
+ *     valid, and encodes back to the stored block (byte 5, reserved, is
  *     written 0 and not read);
  *   - without a valid slot it is the generated defaults;
  *   - app_calstore_save of it, then a load, gives it back, one generation on.
@@ -65,7 +65,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                    "the older of two valid slots was loaded");
         encoded(&cal, gen[s], a);
         memcpy(b, &fake_drv.eeprom[k_addr[s]], sizeof b);
-        b[9] = 0u;
+        b[5] = 0u; /* reserved: written 0, not read */
         FUZZ_CHECK(memcmp(a, b, sizeof a) == 0, "loaded calibration does not encode back");
     } else {
         FUZZ_CHECK(st[0] != APP_CAL_SLOT_VALID && st[1] != APP_CAL_SLOT_VALID,

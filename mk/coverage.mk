@@ -18,6 +18,7 @@ COVERAGE_FLAGS = -O0 --coverage
 COVERAGE_VERIFY_ARGS ?=
 
 .PHONY: coverage
+## coverage: line and branch coverage of generated/ (verify) and firmware/app (C tests)
 coverage: setup unity
 	rm -rf $(COVERAGE_DIR)
 	@mkdir -p $(COVERAGE_DIR)

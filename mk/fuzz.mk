@@ -6,8 +6,8 @@
 #   make fuzz-short             every harness for FUZZ_TEST_SECONDS (20): in `make test`
 #   make fuzz-build             only build them (build/fuzz/<name>)
 #
-# A harness links fuzz/fuzz_support.c, the sources fuzz/app.deps lists and
-# generated/*.c (the firmware against the app tests' doubles), unless
+# A harness links fuzz/fuzz_support.c, the test doubles fuzz/app.deps lists,
+# firmware/app/*.c and generated/*.c (the firmware against the doubles), unless
 # fuzz/fuzz_<name>.deps lists others (paths or wildcards from the repository
 # root; the FMU harnesses take build/fmu/<fmu>/sources/*.c, rendered by
 # `make fmu`, with the FMU's GUID and resources passed in). Seeds are in
@@ -38,7 +38,8 @@ FMI_INCLUDE = $(firstword $(wildcard $(VENV)/lib/python3*/site-packages/fmpy/c-c
 fuzz_deps_file = $(wildcard $(FUZZ_DIR)/fuzz_$(1).deps)
 fuzz_srcs = $(FUZZ_DIR)/fuzz_$(1).c $(if $(call fuzz_deps_file,$(1)),\
               $(foreach p,$(shell cat $(call fuzz_deps_file,$(1))),$(wildcard $(p))),\
-              $(FUZZ_DIR)/fuzz_support.c $(shell cat $(FUZZ_DIR)/app.deps) $(C_SOURCES))
+              $(FUZZ_DIR)/fuzz_support.c $(shell cat $(FUZZ_DIR)/app.deps) \
+              $(sort $(wildcard firmware/app/*.c)) $(C_SOURCES))
 # build/fmu/<fmu>/ of a harness whose .deps names it, else nothing
 fuzz_fmu = $(if $(call fuzz_deps_file,$(1)),$(patsubst %/sources/,%,$(dir $(firstword \
               $(filter $(BUILD)/fmu/%,$(shell cat $(call fuzz_deps_file,$(1))))))))
@@ -48,16 +49,18 @@ fuzz_fmu_flags = $(if $(call fuzz_fmu,$(1)),-I$(call fuzz_fmu,$(1))/sources -I$(
 fuzz_guid = $(shell sed -n 's/.*guid="\([^"]*\)".*/\1/p' $(1)/modelDescription.xml 2>/dev/null | head -n 1)
 fuzz_args = $(shell sed -n 's/.*fuzz-args: *//p' $(FUZZ_DIR)/fuzz_$(1).c | head -n 1)
 
-.PHONY: fuzz fuzz-short fuzz-build fuzz-tools
+.PHONY: fuzz fuzz-short fuzz-build fuzz-tools fuzz-bins
+## fuzz-tools: check that clang (libFuzzer) is there
 fuzz-tools: debs
 	@command -v $(FUZZ_CC) >/dev/null 2>&1 || \
 	    { echo "fuzz: $(FUZZ_CC) not found (Debian: apt-get install clang libclang-rt-dev)" >&2; exit 1; }
 
 # a second make: the FMU sources a harness links exist only after `make fmu`
+## fuzz-build: build every libFuzzer harness (build/fuzz/<name>)
 fuzz-build: fuzz-tools fmu
 	@$(MAKE) --no-print-directory fuzz-bins
 
-.PHONY: fuzz-bins
+## fuzz-bins: the harness binaries alone (after make fmu)
 fuzz-bins: $(FUZZ_BINS)
 
 define fuzz_rules
@@ -93,10 +96,12 @@ fuzz_run = \
 	echo "fuzz summary ($(FUZZ_BUILD)/summary.txt):"; cat $(FUZZ_BUILD)/summary.txt; \
 	exit $$rc
 
+## fuzz: run every harness FUZZ_SECONDS (600) s: execs, execs/s, 0 crashes required
 fuzz: fuzz-build
 	@$(call fuzz_run,$(FUZZ_SECONDS))
 
+## fuzz-short: every harness FUZZ_TEST_SECONDS (20) s, part of make test
 fuzz-short: fuzz-build
 	@$(call fuzz_run,$(FUZZ_TEST_SECONDS))
 
-test: fuzz-short
+TEST_STEPS += fuzz-short

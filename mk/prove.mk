@@ -14,7 +14,8 @@ DEBS += frama-c-base
 PROVE_OUT = $(BUILD)/prove
 
 .PHONY: prove
+## prove: Frama-C Eva over every generated block, the kernels and the parsers (0 alarms)
 prove: setup
 	$(INCLINO) prove --out $(PROVE_OUT)
 
-test: prove
+TEST_STEPS += prove

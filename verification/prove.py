@@ -119,6 +119,7 @@ def _sig(sig: dict[str, Any], field_name: str | None = None) -> dict[str, Any]:
     return {
         "name": sig["name"],
         "field": field_name or sig["name"],
+        "tag": re.sub(r"\W", "_", field_name or sig["name"]),
         "ctype": ctype,
         "lo": lo,
         "hi": hi,
@@ -191,6 +192,85 @@ def block_driver(entry: dict[str, Any]) -> dict[str, Any]:
         "outputs": outputs,
         "steps": int(steps) if steps else 0,
         "step_call": f"{step}({', '.join(args)})",
+    }
+
+
+def _signals(manifest: dict[str, Any]) -> dict[str, dict[str, Any]]:
+    """``instance.name`` -> signal of every block input, parameter and output, and
+    ``raw.<channel>`` -> the range and format of a raw channel (a block input fed by it)."""
+    out: dict[str, dict[str, Any]] = {}
+    for e in manifest.get("blocks", []):
+        for role in ("inputs", "params", "outputs"):
+            for sig in e.get(role) or []:
+                out[f"{e['instance']}.{sig['name']}"] = sig
+                src = sig.get("source", "")
+                if role == "inputs" and isinstance(src, str) and src.startswith("raw."):
+                    out.setdefault(src, sig)
+    return out
+
+
+def chain_driver(chain: dict[str, Any], manifest: dict[str, Any]) -> dict[str, Any]:
+    """The template variables of a generated chain's driver (manifest ``chains``):
+    parameters and raw channels over their ranges, from init through the samples."""
+    name = chain["name"]
+    sigs = _signals(manifest)
+    table = manifest.get("chains") or {}
+    by_inst = {e["instance"]: e for e in manifest.get("blocks", [])}
+
+    def signal(key: str, what: str) -> dict[str, Any]:
+        if key not in sigs:
+            raise ProveError(f"chain {name!r}: {what} {key!r} is no signal of the manifest")
+        return sigs[key]
+
+    params = []
+    for q in table.get("params") or []:
+        sig = signal(q["key"], "parameter")
+        d = _sig(sig, q["key"])
+        if d["ctype"] != q.get("ctype", d["ctype"]):
+            raise ProveError(f"chain {name!r}: parameter {q['key']} is {q['ctype']} in the "
+                             f"table, {d['ctype']} in its block")
+        params.append(d)
+    raw = [_sig(signal(f"raw.{c}", "raw channel"), c) for c in table.get("raw") or []]
+
+    def outs(items: list[dict[str, Any]]) -> list[dict[str, Any]]:
+        res = []
+        for o in items:
+            sig = dict(signal(o["signal"], "output"))
+            if o.get("bam16") or o.get("ctype", sig["format"]["ctype"]) != sig["format"]["ctype"]:
+                # a binary angle narrowed to 16 bits (or retyped): every value of its type
+                sig = sig | {"binary_angle": True,
+                             "format": sig["format"] | {"ctype": o.get("ctype", "uint16_t")}}
+            d = _sig(sig, o["name"])
+            res.append(d)
+        return res
+
+    outputs = outs(chain.get("outputs") or [])
+    results = outs(chain.get("results") or [])
+    steps = max((by_inst[i].get("max_steps") or 0 for i in chain.get("instances", [])
+                 if i in by_inst), default=0)
+    prefix = f"inc_chain_{name}"
+    mode = (f"Operating condition: init, then up to {steps} samples (a member block's "
+            "max_steps)" if steps else "From init, any number of samples")
+    if results:
+        mode += ", then finish (the batch's results)."
+    else:
+        mode += "."
+    return {
+        "file": f"chain_{name}.c",
+        "name": name,
+        "purpose": chain.get("purpose", ""),
+        "instances": list(chain.get("instances") or []),
+        "mode_doc": mode,
+        "header": f"{prefix}.h",
+        "prefix": prefix,
+        "state_t": f"{prefix}_state_t",
+        "out_t": f"{prefix}_out_t",
+        "result_t": f"{prefix}_result_t" if results else None,
+        "params": params,
+        "raw": raw,
+        "outputs": outputs,
+        "results": results,
+        "steps": steps,
     }
 
 
@@ -523,6 +603,36 @@ def prove_entry(entry: dict[str, Any], manifest: dict[str, Any], work: Path,
     except (ProveError, OSError) as exc:
         res.error = str(exc)
         return res
+    _read_results(res, driver, log, rows, d["outputs"], name)
+    return res
+
+
+def prove_chain(chain: dict[str, Any], manifest: dict[str, Any], work: Path,
+                gen_dir: Path = GENERATED) -> Result:
+    name = f"chain_{chain.get('name', '?')}"
+    try:
+        d = chain_driver(chain, manifest)
+    except (ProveError, KeyError, TypeError, ValueError) as exc:
+        return Result(name, "chain", "driver", 0.0, error=f"cannot render the driver: {exc}")
+    analysis = (f"init + {d['steps']} samples" if d["steps"] else "init + any samples") + (
+        ", finish" if d["results"] else "")
+    driver = work / "drivers" / d["file"]
+    driver.parent.mkdir(parents=True, exist_ok=True)
+    driver.write_text(environment().get_template("chain_driver.c.j2").render(d=d))
+    res = Result(name, "chain", analysis, 0.0)
+    try:
+        srcs = c_sources_for([f"{d['prefix']}.c"], manifest, gen_dir)
+        log, rows, res.seconds = run_eva([driver, *srcs], work / "out", name, [gen_dir])
+    except (ProveError, OSError) as exc:
+        res.error = str(exc)
+        return res
+    _read_results(res, driver, log, rows, d["outputs"] + d["results"], name)
+    return res
+
+
+def _read_results(res: Result, driver: Path, log: str, rows: list[dict[str, str]],
+                  outputs: list[dict[str, Any]], name: str) -> None:
+    """Alarms, explained alarms, output checks and other range assertions of a run."""
     tags = assertion_tags(driver)
     res.alarms, res.unproved, ranges = classify(rows, tags)
     res.shown = parse_shown(log)
@@ -536,7 +646,7 @@ def prove_entry(entry: dict[str, Any], manifest: dict[str, Any], work: Path,
             a["explained"] = reason
     res.explained = [a for a in res.alarms if a.get("explained")]
     res.alarms = [a for a in res.alarms if not a.get("explained")]
-    for o in d["outputs"]:
+    for o in outputs:
         res.outputs.append(OutputCheck(
             o["field"], (o["lo"], o["hi"]), tuple(o["declared"]), o["unit"], o["scale"],
             res.shown.get(f"out_{o['field']}"), ranges.get(f"range_out_{o['field']}", "missing"),
@@ -546,7 +656,6 @@ def prove_entry(entry: dict[str, Any], manifest: dict[str, Any], work: Path,
         if not tag.startswith("range_out_") and status != "Valid":
             res.unproved.append({"kind": "user assertion", "where": driver.name,
                                  "function": "main", "status": status, "property": tag})
-    return res
 
 
 def prove_kernels(work: Path, gen_dir: Path = GENERATED) -> Result:
@@ -701,6 +810,12 @@ def prove_all(
         if progress:
             progress(f"prove: {entry['instance']}")
         results.append(prove_entry(entry, manifest, work, gen_dir))
+    for chain in (manifest.get("chains") or {}).get("chains") or []:
+        if not want(f"chain_{chain.get('name')}"):
+            continue
+        if progress:
+            progress(f"prove: chain {chain.get('name')}")
+        results.append(prove_chain(chain, manifest, work, gen_dir))
     if want("inc_kernels"):
         if progress:
             progress("prove: inc_kernels")
