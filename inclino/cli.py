@@ -236,7 +236,7 @@ def cmd_prove(args: argparse.Namespace) -> int:
         version = prove.frama_c_version()
         say(f"prove: {version.splitlines()[0] if version else 'frama-c'}")
         results = prove.prove_all(work, only=args.only, progress=say,
-                                  firmware=not args.no_firmware)
+                                  firmware=not args.no_firmware, jobs=args.jobs)
     except prove.ProveError as exc:
         print(f"inclino: error: {exc}", file=sys.stderr)
         return 2
@@ -454,6 +454,8 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--only", action="append", metavar="NAME",
                     help="a block, chain, inc_kernels or firmware driver (repeatable)")
     sp.add_argument("--no-firmware", action="store_true", help="only the generated code")
+    sp.add_argument("--jobs", type=int, default=2, metavar="N",
+                    help="Frama-C runs at a time (default 2)")
     sp.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     sp = add("coverage", cmd_coverage, "line and branch coverage (gcov data via gcovr) of "
              "generated/ in the back-to-back run and of firmware/app in its tests")

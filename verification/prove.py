@@ -429,11 +429,15 @@ def parse_value(text: str) -> Interval | None:
 def parse_shown(log: str) -> dict[str, Interval]:
     """The union of every ``Frama_C_show_each_<tag>`` value of the log, per tag."""
     out: dict[str, Interval] = {}
-    for line in log.splitlines():
+    lines = log.splitlines()
+    for i, line in enumerate(lines):
         m = _SHOW.search(line)
         if not m:
             continue
-        v = parse_value(m.group(2))
+        text = m.group(2)
+        if not text.strip() and i + 1 < len(lines):
+            text = lines[i + 1]  # Eva wraps a long message: the value on the next line
+        v = parse_value(text)
         tag = m.group(1)
         if v is None:
             v = Interval(None, None)
@@ -795,37 +799,41 @@ def prove_all(
     progress: Callable[[str], None] | None = None,
     manifest_path: Path = GENERATED / "manifest.json",
     firmware: bool = True,
+    jobs: int = 2,
 ) -> list[Result]:
+    """Every analysis, ``jobs`` Frama-C processes at a time; results in a fixed order."""
+    from concurrent.futures import ThreadPoolExecutor
+
     frama_c_version()  # fails early with how to install it
     manifest = json.loads(manifest_path.read_text())
     gen_dir = manifest_path.parent
-    results: list[Result] = []
+    tasks: list[tuple[str, Callable[[], Result]]] = []
 
     def want(n: str) -> bool:
         return not only or n in only
 
     for entry in manifest.get("blocks", []):
-        if not (entry.get("functions") or {}).get("step") or not want(entry["instance"]):
-            continue
-        if progress:
-            progress(f"prove: {entry['instance']}")
-        results.append(prove_entry(entry, manifest, work, gen_dir))
+        if (entry.get("functions") or {}).get("step") and want(entry["instance"]):
+            tasks.append((entry["instance"],
+                          lambda e=entry: prove_entry(e, manifest, work, gen_dir)))
     for chain in (manifest.get("chains") or {}).get("chains") or []:
-        if not want(f"chain_{chain.get('name')}"):
-            continue
-        if progress:
-            progress(f"prove: chain {chain.get('name')}")
-        results.append(prove_chain(chain, manifest, work, gen_dir))
+        if want(f"chain_{chain.get('name')}"):
+            tasks.append((f"chain {chain.get('name')}",
+                          lambda c=chain: prove_chain(c, manifest, work, gen_dir)))
     if want("inc_kernels"):
-        if progress:
-            progress("prove: inc_kernels")
-        results.append(prove_kernels(work, gen_dir))
+        tasks.append(("inc_kernels", lambda: prove_kernels(work, gen_dir)))
     if firmware:
         for drv in firmware_drivers():
             if want(drv.stem.removeprefix("eva_")):
-                if progress:
-                    progress(f"prove: firmware {drv.stem}")
-                results.append(prove_firmware(drv, work))
+                tasks.append((f"firmware {drv.stem}", lambda d=drv: prove_firmware(d, work)))
+
+    def run(task: tuple[str, Callable[[], Result]]) -> Result:
+        if progress:
+            progress(f"prove: {task[0]}")
+        return task[1]()
+
+    with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
+        results = list(pool.map(run, tasks))
     if only:
         names = {r.name for r in results}
         unknown = [n for n in only if n not in names]

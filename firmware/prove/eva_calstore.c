@@ -4,7 +4,8 @@
  * `inclino prove` with the sources eva_calstore.deps lists.
  *
  * The EEPROM gives fully unknown bytes for every read and any status; a
- * 60-byte block of unknown bytes is decoded alone too. Every alarm counts.
+ * block of unknown bytes is decoded alone too. Every alarm counts.
+ * eva-option: -eva-min-loop-unroll=160
  */
 #include "__fc_builtin.h"
 #include <stdint.h>

@@ -55,6 +55,21 @@ void app_cmd_start(char c)
 
 void app_cmd_stop(void) {}
 
+bool app_cmd_exists(char c)
+{
+    return (c >= 'a' && c <= 'z') || c == '?';
+}
+
+bool app_cmd_takes_lines(void)
+{
+    return Frama_C_interval(0, 1) != 0;
+}
+
+void app_cmd_line(const char *text)
+{
+    (void)text;
+}
+
 int main(void)
 {
     app_term_parser_t p;

@@ -41,6 +41,8 @@ def test_parse_value_forms() -> None:
     shown = prove.parse_shown("[eva] d.c:3: Frama_C_show_each_out_x: {1}\n"
                               "[eva] d.c:3: Frama_C_show_each_out_x: [-2..0]\n")
     assert shown == {"out_x": prove.Interval(-2, 1)}
+    wrapped = "[eva] d.c:9: \n  Frama_C_show_each_out_a_long_name:\n  [-5..7]\n"
+    assert prove.parse_shown(wrapped) == {"out_a_long_name": prove.Interval(-5, 7)}
 
 
 def test_every_manifest_entry_with_a_step_renders_a_driver() -> None:
