@@ -635,7 +635,8 @@ def prove_chain(chain: dict[str, Any], manifest: dict[str, Any], work: Path,
 
 
 def _read_results(res: Result, driver: Path, log: str, rows: list[dict[str, str]],
-                  outputs: list[dict[str, Any]], name: str) -> None:
+                  outputs: list[dict[str, Any]], name: str,
+                  explained: Path = GENERATED_EXPLAINED) -> None:
     """Alarms, explained alarms, output checks and other range assertions of a run."""
     tags = assertion_tags(driver)
     res.alarms, res.unproved, ranges = classify(rows, tags)
@@ -643,7 +644,7 @@ def _read_results(res: Result, driver: Path, log: str, rows: list[dict[str, str]
     res.error = _degenerate(log) or _summary_check(log, res.alarms, name)
     for tag in tags.values():
         ranges.setdefault(tag, "missing")
-    why = explained_alarms(GENERATED_EXPLAINED)
+    why = explained_alarms(explained)
     for a in res.alarms:
         reason = why.get((a["where"], a["kind"]))
         if reason:
@@ -730,23 +731,7 @@ def prove_firmware(driver: Path, work: Path) -> Result:
     except (ProveError, OSError) as exc:
         res.error = str(exc)
         return res
-    tags = assertion_tags(driver)
-    res.alarms, res.unproved, ranges = classify(rows, tags)
-    res.shown = parse_shown(log)
-    res.error = _degenerate(log) or _summary_check(log, res.alarms, name)
-    why = explained_alarms(driver.with_suffix(".explained"))
-    for a in res.alarms:
-        reason = why.get((a["where"], a["kind"]))
-        if reason:
-            a["explained"] = reason
-    res.explained = [a for a in res.alarms if a.get("explained")]
-    res.alarms = [a for a in res.alarms if not a.get("explained")]
-    for tag in tags.values():
-        ranges.setdefault(tag, "missing")
-    for tag, status in sorted(ranges.items()):
-        if status != "Valid":
-            res.unproved.append({"kind": "user assertion", "where": driver.name,
-                                 "function": "main", "status": status, "property": tag})
+    _read_results(res, driver, log, rows, [], name, driver.with_suffix(".explained"))
     return res
 
 
