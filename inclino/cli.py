@@ -216,7 +216,8 @@ def cmd_verify(args: argparse.Namespace) -> int:
         names = list_scenarios()
     l3 = {"auto": None, "yes": True, "no": False}[args.l3]
     with tempfile.TemporaryDirectory(prefix="inclino-verify-") as tmp:
-        rows = verify(d, names, Path(args.build_dir or tmp), l3=l3, progress=say)
+        rows = verify(d, names, Path(args.build_dir or tmp), l3=l3, progress=say,
+                      l5=args.firmware == "yes")
     print(format_table(rows))
     if args.json:
         write_json(rows, Path(args.json))
@@ -285,6 +286,59 @@ def cmd_coverage(args: argparse.Namespace) -> int:
     out.write_text(json.dumps(cov.to_json(groups, {"verify": args.what}), indent=1) + "\n")
     print(f"wrote {out}")
     return 0
+def cmd_pil(args: argparse.Namespace) -> int:
+    import tempfile
+    from pathlib import Path
+
+    import numpy as np
+    from tqdm import tqdm
+
+    from . import REPO_ROOT
+    from .codegen.clib import CBlock, build_library
+    from .codegen.generate import export
+    from .models.plant.scenario import load_scenario, run_plant
+    from .models.system_run import raw_signals
+    from .verification.firmware_level import load_manifest
+    from .verification.harness import short_scenarios
+    from .verification.pil import format_table, run_pil
+    from .verification.terminal_client import TerminalError, open_port
+
+    d = _load_design(args.design)
+    say = _progress(args.quiet)
+    names = args.scenario or short_scenarios(d)
+    say("pil: lowering the models and building L2 (the generated C on this host)")
+    exp = export(d)
+    runs = []
+    with tempfile.TemporaryDirectory(prefix="inclino-pil-") as tmp:
+        lib = build_library(REPO_ROOT / "generated", Path(tmp))
+        blocks = {ir.instance: CBlock(lib, ir) for ir in exp.irs}
+        irs = {ir.instance: ir for ir in exp.irs}
+        manifest = load_manifest(REPO_ROOT / "generated")
+        try:
+            client = open_port(args.port, timeout=args.timeout)
+        except TerminalError as e:
+            raise SystemExit(f"inclino pil: {e}") from None
+        with client:
+            client.drain(quiet_s=0.3, limit_s=2.0)
+            for name in names:
+                sc = load_scenario(name)
+                raw = {k[4:]: v for k, v in raw_signals(run_plant(sc, d), np.int64).items()}
+                if args.samples:
+                    raw = {k: v[: args.samples] for k, v in raw.items()}
+                n = len(next(iter(raw.values())))
+                bar = tqdm(total=n, desc=f"pil {sc.name}", unit="sample", disable=args.quiet,
+                           leave=False)
+                try:
+                    runs.append(run_pil(client, d, sc.name, raw, manifest, irs,
+                                        lambda ir: blocks[ir.instance].step,
+                                        lambda ir: blocks[ir.instance].initial_state(),
+                                        progress=lambda _i, b=bar: b.update(1)))
+                except TerminalError as e:
+                    raise SystemExit(f"inclino pil: {args.port}: {sc.name}: {e}") from None
+                finally:
+                    bar.close()
+    print(format_table(runs))
+    return 0 if all(r.ok for r in runs) else 1
 
 
 def cmd_vectors(args: argparse.Namespace) -> int:
@@ -343,7 +397,13 @@ def cmd_fmu(args: argparse.Namespace) -> int:
 def cmd_cosim(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from .verification.cosim import run_scenario, write_csv, write_ssp
+    from .verification.cosim import (
+        run_scenario,
+        write_csv,
+        write_raw_csv,
+        write_ssp,
+        write_start_values,
+    )
 
     d = _load_design(args.design)
     say = _progress(args.quiet)
@@ -353,11 +413,18 @@ def cmd_cosim(args: argparse.Namespace) -> int:
     res = run.result
     if args.out:
         say(f"wrote {write_csv(res, Path(args.out))} ({res.time_s.size} rows)")
-    ssp = write_ssp(fmu_dir / f"cosim_{run.plant_fmu.stem.removeprefix('plant_')}.ssp",
-                    run.plant_fmu, run.controller_fmu,
-                    float(res.time_s[1] - res.time_s[0]) if res.time_s.size > 1 else 0.0)
+    stem = f"cosim_{run.plant_fmu.stem.removeprefix('plant_')}"
+    period = float(res.time_s[1] - res.time_s[0]) if res.time_s.size > 1 else 0.0
+    ssp = write_ssp(fmu_dir / f"{stem}.ssp", run.plant_fmu, run.controller_fmu, period,
+                    res.params, float(res.time_s[-1]))
+    start = write_start_values(fmu_dir / f"{stem}_start_values.txt", res.params)
+    raw = write_raw_csv(fmu_dir / f"{stem}_raw.csv", res)
     print(f"{args.scenario}: {res.time_s.size} samples co-simulated: {run.plant_fmu.name} -> "
-          f"{run.controller_fmu.name} (FMI 2.0 Co-Simulation, fmpy); SSP: {ssp}")
+          f"{run.controller_fmu.name} (FMI 2.0 Co-Simulation, fmpy); SSP (calibration "
+          f"bound): {ssp}")
+    print(f"  the controller alone, calibrated: fmpy simulate {run.controller_fmu} "
+          f"--input-file {raw} --stop-time {float(res.time_s[-1]) + period!r} "
+          f"--start-values $(cat {start})")
     ok = True
     for what, bad in run.checks.items():
         print(f"  {what}: " + ("equal, bit for bit" if not bad else f"{len(bad)} DIFFER"))
@@ -436,7 +503,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--check", action="store_true", help="do not write: fail with a diff if the folder differs"
     )
     sp.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
-    sp = add("verify", cmd_verify, "back-to-back run of every scenario at L0, L1, L2 and L3")
+    sp = add("verify", cmd_verify,
+             "back-to-back run of every scenario at L0, L1, L2, L3 and the firmware (L5)")
     sp.add_argument("--scenario", action="append", metavar="NAME",
                     help="a scenario (repeatable; default: all)")
     sp.add_argument("--short", action="store_true",
@@ -444,6 +512,8 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--json", metavar="FILE", help="also write the rows as JSON")
     sp.add_argument("--l3", choices=("auto", "yes", "no"), default="auto",
                     help="run L3 in simavr: when installed (auto), required, or not")
+    sp.add_argument("--firmware", choices=("yes", "no"), default="yes",
+                    help="run L5, the firmware on the virtual device (default yes)")
     sp.add_argument("--build-dir", metavar="DIR", help="keep the builds here")
     sp.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     sp = add("prove", cmd_prove, "Frama-C Eva (16-bit int): every generated block over its "
@@ -468,6 +538,16 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--list", type=int, default=40, metavar="N",
                     help="list at most N untaken branches of generated/ (default 40; all in "
                     "the JSON)")
+    sp = add("pil", cmd_pil, "processor in the loop: scenarios through the device's chain "
+             "over its terminal, compared with L2 bit for bit")
+    sp.add_argument("--port", required=True, help="the device's serial port (or the "
+                    "virtual device's pty, inclino-device --link PATH)")
+    sp.add_argument("scenario", nargs="*", help="scenarios (default: the short ones)")
+    sp.add_argument("--samples", type=int, default=0, metavar="N",
+                    help="only the first N samples of each scenario")
+    sp.add_argument("--timeout", type=float, default=10.0, metavar="S",
+                    help="seconds of silence before the device counts as gone")
+    sp.add_argument("--quiet", action="store_true", help="no progress on stderr")
     sp = add("accuracy", cmd_accuracy,
              "accuracy against the truth on the device's tests, next to the original and peers")
     sp.add_argument("--quiet", action="store_true", help="no progress lines on stderr")

@@ -8,6 +8,8 @@
  * Two slots: a save goes to the slot not holding the newest valid block,
  * with generation + 1, so a power loss while saving leaves the previous
  * calibration readable. Load takes the valid slot of the newer generation.
+ * A slot is never erased or invalidated while it holds the only copy of the
+ * calibration in use (reset and `p`'s steps below keep that order).
  *
  * Calibration block (APP_CAL_BLOCK_BYTES, little-endian): the whole parameter
  * set of the generated chains (inc_params_t, generated/inc_chain_types.h) and
@@ -84,8 +86,29 @@ drv_status_t app_calstore_save(const app_cal_t *cal);
  * up to the 5 ms write cycle) and the read-back that makes it the slot in use. */
 drv_status_t app_calstore_save_start(const app_cal_t *cal);
 drv_status_t app_calstore_save_finish(void);
-/* Invalidate both slots (their magic overwritten with 0xFF). */
+/* Invalidate both slots (their magic overwritten with 0xFF) in
+ * APP_CAL_RESET_STEPS steps of one write cycle each (`r` runs one per
+ * app_poll): step 0 the slot not in use, step 1 the slot in use, so a power
+ * loss between them leaves the calibration that was in use, never an older
+ * one. app_calstore_reset runs both. */
+#define APP_CAL_RESET_STEPS 2u
+drv_status_t app_calstore_reset_step(uint8_t step);
 drv_status_t app_calstore_reset(void);
+
+/* `p`'s part: the two calibration pages in steps of one write cycle each
+ * (app_calstore_erase_steps(keep) of them). keep = the calibration in use
+ * when it came from the EEPROM: step 0 writes it into the slot not in use
+ * (generation + 1, app_calstore_save_start), step 1 reads it back
+ * (app_calstore_save_finish: then it is the one in use), steps 2..9 erase
+ * the page of the slot that held it, in parts of 32 bytes from the magic on.
+ * keep = NULL (nothing stored is in use): slot A's page, then B's. At every
+ * point a power loss leaves the calibration in use loadable (the old block
+ * until the new one is verified, the new one from then on); a failed step
+ * leaves the old slot untouched. */
+#define APP_CAL_ERASE_STEP_BYTES 32u
+#define APP_CAL_PAGE_ERASE_STEPS 8u /* 256 / APP_CAL_ERASE_STEP_BYTES */
+uint16_t app_calstore_erase_steps(const app_cal_t *keep);
+drv_status_t app_calstore_erase_step(uint16_t step, const app_cal_t *keep);
 /* After load/save: the slot index in use (0 = A, 1 = B, 0xFF none), its generation,
  * and the state of each slot seen by the last load. */
 uint8_t app_calstore_slot(void);

@@ -11,6 +11,7 @@
 #include <string.h>
 
 #include "app_crc16.h"
+#include "app_erase.h"
 #include "app_fmt.h"
 #include "app_log.h"
 #include "app_out.h"
@@ -41,7 +42,8 @@ typedef enum {
     K_STREAM, /* a chain until stopped */
     K_DUMP, /* o */
     K_ERASE, /* p: one erase step per pass, red LED */
-    K_INSTANT, /* s, r, x: results only */
+    K_RESET, /* r: one calibration slot invalidated per pass */
+    K_INSTANT, /* x: results only */
     K_HELP, /* ?: one line per command while the ring has room */
     K_LIST, /* s: the calibration, a group per pass while the ring has room */
     K_PIL, /* t: the chain on raw samples sent by the host */
@@ -72,9 +74,9 @@ static const cmd_info_t k_cmds[] = {
     {'m', K_STREAM, "tilt", &INC_CHAIN_TILT, "stream: calibrated accel and the tilt (2.7); m stops"},
     {'n', K_STREAM, "azimuth", &INC_CHAIN_AZIMUTH, "stream: filter (4.8), MMC, gyro (2.9) (2.10), tilt-compensated azimuths; n stops"},
     {'o', K_DUMP, "log_read", NULL, "print the EEPROM log"},
-    {'p', K_ERASE, "eeprom_erase", NULL, "erase the log (the calibration is kept)"},
+    {'p', K_ERASE, "eeprom_erase", NULL, "erase the EEPROM (the calibration in use is kept: rewritten before its old slot goes)"},
     {'s', K_LIST, "calibration_print", NULL, "print the calibration in use and where each part came from"},
-    {'r', K_INSTANT, "calibration_reset", NULL, "reset the stored calibration to the generated defaults"},
+    {'r', K_RESET, "calibration_reset", NULL, "reset the stored calibration to the generated defaults"},
     {'w', K_WRITE, "calibration_write", NULL, "write parameters: key=value lines, then crc=XXXX (inclino device calibrate)"},
     {'t', K_PIL, "processor_in_the_loop", &INC_CHAIN_DEVICE, "processor in the loop: raw samples in, the chain's outputs out; t ends"},
     {'x', K_INSTANT, "exact_output", NULL, "toggle exact output: every value as its integer (Q format, binary angle)"},
@@ -122,11 +124,20 @@ static struct {
             uint16_t valid;
             uint16_t torn;
             uint16_t read_errors;
+            uint16_t gaps;
         } dump;
         struct {
-            uint16_t step; /* steps done (app_log_erase_step) */
+            uint16_t step; /* steps done (app_erase_step) */
+            uint16_t steps; /* app_erase_steps(keep) */
+            const app_cal_t *keep; /* the calibration in use, when stored; else NULL */
             drv_status_t status;
+            drv_status_t cal_status; /* of the rewrite of keep */
+            bool cal_written; /* keep written and read back */
         } erase;
+        struct {
+            uint8_t step; /* app_calstore_reset_step */
+            drv_status_t status;
+        } reset;
         uint8_t help_index;
     } u;
 } s_job;
@@ -163,6 +174,11 @@ bool app_cmd_exists(char c)
 char app_cmd_running(void)
 {
     return (s_job.phase == PH_IDLE || s_job.info == NULL) ? '\0' : s_job.info->letter;
+}
+
+bool app_cmd_begin_pending(void)
+{
+    return s_job.phase == PH_BEGIN;
 }
 
 bool app_cmd_is_stream(char c)
@@ -309,6 +325,14 @@ static void store_finish(void)
 
 /* --- chains (a..n) ------------------------------------------------------------ */
 
+/* The raw channel k read by chain c (its part is one of c->sensors)? */
+static bool reads_channel(const inc_chain_t *c, uint8_t k)
+{
+    return (c->sensors & INC_RAW_SENSOR[k]) != 0u;
+}
+
+/* "i,<outputs>"; exact output adds the raw counts the chain read ("raw_<channel>"):
+ * each row is then the chain's inputs and outputs, bit for bit. */
 static void chain_header(const inc_chain_t *c)
 {
     app_line_t l;
@@ -318,6 +342,12 @@ static void chain_header(const inc_chain_t *c)
     for (k = 0u; k < c->n_outputs; k++) {
         app_line_char(&l, ',');
         app_line_str(&l, c->outputs[k].name);
+    }
+    for (k = 0u; s_exact && k < INC_RAW_COUNT; k++) {
+        if (reads_channel(c, k)) {
+            app_line_str(&l, ",raw_");
+            app_line_str(&l, INC_RAW_NAMES[k]);
+        }
     }
     (void)app_out_line(&l);
 }
@@ -338,6 +368,12 @@ static void chain_sample(const inc_chain_t *c)
     for (k = 0u; k < c->n_outputs; k++) {
         app_line_char(&l, ',');
         app_line_field(&l, &s_job.out, &c->outputs[k], s_exact);
+    }
+    for (k = 0u; s_exact && k < INC_RAW_COUNT; k++) {
+        if (reads_channel(c, k)) {
+            app_line_char(&l, ',');
+            app_line_i32(&l, inc_raw_get(&s_job.raw, k));
+        }
     }
     (void)app_out_line(&l);
 }
@@ -634,13 +670,17 @@ static void dump_step(void)
             app_line_u32(&l, rec.seq);
             app_line_char(&l, ',');
             app_line_str(&l, app_log_type_name(rec.type));
-            app_line_char(&l, ',');
-            app_line_u32(&l, rec.index);
-            app_line_char(&l, ',');
-            if (s_exact) {
-                app_line_u32(&l, rec.value_bam);
+            if (rec.type == APP_LOG_TYPE_POWER_UP) {
+                app_line_str(&l, ",,"); /* a marker: no index, no value */
             } else {
-                app_line_bam16_deg(&l, rec.value_bam);
+                app_line_char(&l, ',');
+                app_line_u32(&l, rec.index);
+                app_line_char(&l, ',');
+                if (s_exact) {
+                    app_line_u32(&l, rec.value_bam);
+                } else {
+                    app_line_bam16_deg(&l, rec.value_bam);
+                }
             }
             app_line_char(&l, ',');
             app_line_u32(&l, rec.time_ms);
@@ -651,7 +691,7 @@ static void dump_step(void)
         } else if (st == APP_LOG_SLOT_READ_ERROR) {
             s_job.u.dump.read_errors++;
         } else {
-            /* erased inside the used range cannot happen after app_log_open */
+            s_job.u.dump.gaps++; /* an erased slot inside the used range */
         }
         s_job.u.dump.slot++;
     }
@@ -730,18 +770,30 @@ static void calibration_step(void)
     s_job.stop = true;
 }
 
+/* One erase step (one EEPROM write cycle) per pass: app_log_erase_step
+ * says why one step fits in a sample period; app_erase.h gives the order
+ * that keeps the calibration in use. */
 static void erase_step(void)
 {
-    const drv_status_t st = app_log_erase_step(s_job.u.erase.step);
+    const uint16_t step = s_job.u.erase.step;
+    const drv_status_t st = app_erase_step(step, s_job.u.erase.keep);
     if (st != DRV_OK) {
         s_job.u.erase.status = st;
+        if (s_job.u.erase.keep != NULL && app_erase_step_is_calibration(step) &&
+            !s_job.u.erase.cal_written) {
+            s_job.u.erase.cal_status = st; /* the old slot stays untouched */
+        }
         s_job.stop = true;
         return;
     }
+    if (s_job.u.erase.keep != NULL && step == APP_LOG_ERASE_STEPS + 1u) {
+        s_job.u.erase.cal_written = true; /* written and read back: in use */
+    }
     s_job.u.erase.step++;
-    if (s_job.u.erase.step >= APP_LOG_ERASE_STEPS) {
+    if (s_job.u.erase.step >= s_job.u.erase.steps) {
         s_job.stop = true;
     } else if (s_job.u.erase.step % APP_CMD_ERASE_PROGRESS_STEPS == 0u &&
+               s_job.u.erase.step <= APP_LOG_ERASE_STEPS &&
                app_out_free() >= (uint16_t)(APP_LINE_MAX + 2u)) {
         res_u32("erased_pages", s_job.u.erase.step / APP_CMD_ERASE_STEPS_PER_PAGE);
     } else {
@@ -749,22 +801,48 @@ static void erase_step(void)
     }
 }
 
-/* After the last step, in a pass of its own: the results, and the
- * calibration in use written back (the erase took its slots too). */
+/* Pages done: the log pages erased, then both calibration pages once the
+ * calibration part has run (one of them holding the calibration in use). */
+static uint16_t erased_pages(void)
+{
+    const uint16_t step = s_job.u.erase.step;
+    if (step >= s_job.u.erase.steps) {
+        return (uint16_t)DRV_CAT24M01_PAGES;
+    }
+    return (uint16_t)((step < APP_LOG_ERASE_STEPS ? step : APP_LOG_ERASE_STEPS) /
+                      APP_CMD_ERASE_STEPS_PER_PAGE);
+}
+
+/* After the last step, in a pass of its own: the results. */
 static void erase_finish(void)
 {
     const drv_status_t st = s_job.u.erase.status;
     res_str("erase", (st == DRV_OK) ? "ok" : drv_status_name(st));
-    res_u32("erased_pages", s_job.u.erase.step / APP_CMD_ERASE_STEPS_PER_PAGE);
-    if (st == DRV_OK && s_source == APP_CAL_SRC_EEPROM) {
-        const drv_status_t cst = app_calstore_save(s_cal);
-        res_str("calibration_rewritten", (cst == DRV_OK) ? "yes" : drv_status_name(cst));
+    res_u32("erased_pages", erased_pages());
+    if (s_job.u.erase.cal_written) {
+        res_str("calibration_rewritten", "yes");
+    } else if (s_job.u.erase.cal_status != DRV_OK) {
+        res_str("calibration_rewritten", drv_status_name(s_job.u.erase.cal_status));
     } else {
         res_str("calibration_rewritten", "no");
-        if (st == DRV_OK) {
-            (void)app_calstore_load(s_cal); /* slots now empty: state and defaults agree */
-            s_source = APP_CAL_SRC_NONE;
-        }
+    }
+    if (st == DRV_OK && s_job.u.erase.keep == NULL) {
+        s_source = APP_CAL_SRC_NONE; /* nothing is stored now */
+    }
+}
+
+/* One slot per pass: app_calstore_reset_step (the slot not in use first). */
+static void reset_step(void)
+{
+    const drv_status_t st = app_calstore_reset_step(s_job.u.reset.step);
+    if (st != DRV_OK) {
+        s_job.u.reset.status = st;
+        s_job.stop = true;
+        return;
+    }
+    s_job.u.reset.step++;
+    if (s_job.u.reset.step >= APP_CAL_RESET_STEPS) {
+        s_job.stop = true;
     }
 }
 
@@ -791,7 +869,10 @@ void app_cmd_start(char c)
     if (info->kind == K_DUMP) {
         s_job.u.dump.end = app_log_used();
     } else if (info->kind == K_ERASE) {
+        s_job.u.erase.keep = (s_source == APP_CAL_SRC_EEPROM) ? s_cal : NULL;
+        s_job.u.erase.steps = app_erase_steps(s_job.u.erase.keep);
         s_job.u.erase.status = DRV_OK;
+        s_job.u.erase.cal_status = DRV_OK;
     } else if (info->kind == K_WRITE) {
         s_job.u.write.cal = *s_cal;
         s_job.u.write.crc = APP_CRC16_INIT;
@@ -901,6 +982,9 @@ static void do_run(bool sample_due)
             hal_led_set(HAL_LED_RED, false); /* after the last step */
         }
         break;
+    case K_RESET:
+        reset_step();
+        break;
     case K_HELP:
         help_step();
         break;
@@ -943,6 +1027,7 @@ static void finish_command(char c)
     } else if (c == 'o') {
         res_u32("records", s_job.u.dump.valid);
         res_u32("torn_skipped", s_job.u.dump.torn);
+        res_u32("gaps_skipped", s_job.u.dump.gaps);
         if (s_job.u.dump.read_errors != 0u) {
             res_u32("read_errors", s_job.u.dump.read_errors);
         }
@@ -952,9 +1037,11 @@ static void finish_command(char c)
     } else if (c == 'p') {
         erase_finish();
     } else if (c == 'r') {
-        const drv_status_t st = app_calstore_reset();
-        app_cal_defaults(s_cal);
-        s_source = APP_CAL_SRC_NONE;
+        const drv_status_t st = s_job.u.reset.status;
+        if (st == DRV_OK) {
+            app_cal_defaults(s_cal);
+            s_source = APP_CAL_SRC_NONE;
+        } /* else: the slot in use may still hold it: it stays in use */
         res_str("reset", (st == DRV_OK) ? "ok" : drv_status_name(st));
         res_str("calibration_source", app_cal_source_name(s_source));
     } else if (c == 'x') {

@@ -30,9 +30,13 @@
  * whether the design's path uses them; c, d, h, i, l print the parameters
  * they ran with and where each came from.
  * e, j, m, n stream until their letter comes again (app_terminal.h).
- * o prints the log, p erases the log one write cycle per pass, s prints the
- * calibration (each parameter group's origin: default, command_<letter>,
- * host), r resets it to the generated defaults, ? lists the commands.
+ * o prints the log (gaps and torn records skipped and counted), p erases
+ * the whole EEPROM one write cycle per pass (app_erase.h: the log from its
+ * end down, then the calibration in use written into the slot not in use
+ * and read back before the other slot is erased; red LED on,
+ * erased_pages=N progress lines), s prints the calibration (each parameter group's origin: default, command_<letter>,
+ * host), r resets it to the generated defaults (one slot per pass, the
+ * slot not in use first), ? lists the commands.
  * w takes "key=value" lines (key as in generated/manifest.json chains.params,
  * value the parameter's raw integer) and then "crc=XXXX" (CRC-16/CCITT-FALSE
  * over every key=value line with "\n"); any refused line or a CRC mismatch
@@ -67,6 +71,8 @@ bool app_cmd_exact(void);
 void app_cmd_start(char c);
 /* The running command's letter, '\0' when idle. */
 char app_cmd_running(void);
+/* True while a started command has not printed its BEGIN yet. */
+bool app_cmd_begin_pending(void);
 bool app_cmd_is_stream(char c);
 /* Ask the running stream to finish (its END follows). */
 void app_cmd_stop(void);

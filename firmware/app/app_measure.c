@@ -86,12 +86,18 @@ static bool read_sample(const inc_chain_t *c)
     return true;
 }
 
-static void rest_sample(void)
+static void rest_sample(uint32_t now_ms)
 {
     const inc_chain_t *c = &INC_CHAIN_GYRO_OFFSETS;
     inc_chain_result_any_t res;
     if (!read_sample(c)) {
         return;
+    }
+    if (app_log_marker_pending() && s_log_status != APP_LOG_FULL) {
+        /* the power-up marker (app_log.h) before the first measurement
+         * record: one write cycle after the IMU's SPI read, tried once per
+         * rest sample until it is stored */
+        s_log_status = app_log_append_marker(now_ms);
     }
     inc_chain_step(c->id, &s_state, &s_cal.params, &s_raw, &s_out); /* (1.8) */
     s_n++;
@@ -132,7 +138,7 @@ void app_measure_poll(bool sample_due, uint32_t now_ms)
         (void)app_modes_update(&s_modes, hal_button_down(), now_ms);
         s_modes.mode = APP_MODE_COMPASS;
         if (sample_due) {
-            rest_sample();
+            rest_sample(now_ms);
         }
         return;
     }

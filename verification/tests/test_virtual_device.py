@@ -211,6 +211,54 @@ def table(lines: list[str]) -> dict[str, np.ndarray]:
     return {h: data[:, i] for i, h in enumerate(head)}
 
 
+def _manifest_params() -> dict[str, dict]:
+    import json
+
+    man = json.loads((REPO / "generated" / "manifest.json").read_text())
+    return {p["key"]: p for p in man["chains"]["params"]}
+
+
+def write_params(dev: Device, values: dict[str, float]) -> list[str]:
+    """`w`: each parameter (in its unit) as the raw integer of its format, then the
+    CRC-16/CCITT-FALSE of the lines (firmware/app/README.md, command w)."""
+    from inclino.verification.terminal_client import crc16_ccitt_false
+
+    fmt = _manifest_params()
+    lines = [f"{k}={round(v * 2 ** fmt[k]['frac'])}" for k, v in values.items()]
+    crc = crc16_ccitt_false("".join(ln + "\n" for ln in lines).encode())
+    dev.tty.write(("w\n" + "".join(ln + "\n" for ln in lines) + f"crc={crc:04X}\n").encode())
+    out: list[str] = []
+    deadline = time.monotonic() + 60.0
+    while time.monotonic() < deadline:
+        ln = dev.line()
+        if not out and not ln.startswith("BEGIN w"):
+            continue
+        out.append(ln)
+        if ln == "END w":
+            return out
+    raise AssertionError("w: no END within 60 s")
+
+
+def path_like_device(k: dict[str, float], a: dict[str, float], b: dict[str, float],
+                     f: dict[str, float], g: dict[str, float]) -> dict[str, float]:
+    """The design's host-fit path (six positions, ellipse: models/fits.py) set to
+    what the device's own k, a, b, f, g found: offsets and centres from (1.4)
+    (1.11), unit accelerometer scales, W = diag(scale_x, scale_y, 1) (1.22). Then
+    e, n and m measure the device's own method on whichever path design.toml
+    selects."""
+    vals: dict[str, float] = {}
+    for ax in "xyz":
+        vals[f"accel_calibrate.offset_{ax}_cnt"] = k[f"accel_offset_{ax}"]
+        vals[f"accel_calibrate.scale_{ax}"] = 1.0
+    for part, hi, si in (("mmc", a, b), ("bm", f, g)):
+        for i, ax in enumerate("xyz"):
+            vals[f"{part}_calibrate_matrix.c_{ax}_cnt"] = hi[f"offset_{ax}"]
+            for j in range(3):
+                w = (si[f"scale_{ax}"] if ax in "xy" else 1.0) if i == j else 0.0
+                vals[f"{part}_calibrate_matrix.w_{i}{j}"] = w
+    return vals
+
+
 @pytest.fixture(scope="module")
 def session(device: Path, scenarios: dict[str, Path], tmp_path_factory: pytest.TempPathFactory):
     """One device run through k, l, a, b, e, n, m, then a power cycle."""
@@ -227,6 +275,8 @@ def session(device: Path, scenarios: dict[str, Path], tmp_path_factory: pytest.T
         out["b"] = dev.command("b")
         out["f"] = dev.command("f")
         out["g"] = dev.command("g")
+        out["w"] = write_params(dev, path_like_device(
+            *(results(out[c]) for c in "kabfg")))  # type: ignore[arg-type]
         dev.control(f"scenario {scenarios['az']}")
         out["e"] = dev.command("e", stop_after=300)
         out["n"] = dev.command("n", stop_after=300)
@@ -301,15 +351,17 @@ def test_l_calibrated_values_are_raw_minus_offsets_and_read_1_g(session):
     t = table(session["l"])
     assert len(t["i"]) == 500
     for ax in "xyz":
-        accel_err = t[f"a{ax}_cal"] - (t[f"a{ax}_raw"] - k[f"accel_offset_{ax}"])
+        # the accelerometer of l is the design's path, before w: at its defaults
+        accel_err = t[f"a{ax}_cal"] - t[f"a{ax}_raw"]
         gyro_err = t[f"g{ax}_cal"] - (t[f"g{ax}_raw"] - k[f"gyro_offset_{ax}"])
         assert np.all(np.abs(accel_err) <= 0.5 + 1e-9), ax
         assert np.all(np.abs(gyro_err) <= 1e-3 + 1e-9), ax
     want = {"x": 0.0, "y": 0.0, "z": d.accel.lsb_per_g}
     for ax in "xyz":
-        assert abs(np.mean(t[f"a{ax}_cal"]) - want[ax]) <= 2.5, ax
+        offset = k[f"accel_offset_{ax}"]
+        assert abs(np.mean(t[f"a{ax}_cal"]) - offset - want[ax]) <= 2.5, ax
         assert abs(np.mean(t[f"g{ax}_cal"])) <= 0.5, ax
-    assert results(session["l"])["accel_offset_z"] == k["accel_offset_z"]
+    assert results(session["l"])["gyro_offset_apply.gz_offset_cnt"] == k["gyro_offset_z"]
 
 
 def _field_counts() -> tuple[float, float, float]:
@@ -348,10 +400,10 @@ def test_b_soft_iron_scales_follow_the_scenario_soft_iron(session):
     stretched by the noise at its extremes, 0 .. 3 sigma = 0 .. 6 counts of
     about 208: tolerance 0.015."""
     r = results(session["b"])
-    avg = (r["delta_x"] + r["delta_y"]) / 2
+    delta = {ax: (r[f"max_{ax}"] - r[f"min_{ax}"]) / 2 for ax in "xy"}  # (1.19)
+    avg = (delta["x"] + delta["y"]) / 2
     for ax in "xy":
-        assert r[f"delta_{ax}"] == pytest.approx((r[f"max_{ax}"] - r[f"min_{ax}"]) / 2, abs=0.05)
-        assert r[f"scale_{ax}"] == pytest.approx(avg / r[f"delta_{ax}"], abs=2e-4)
+        assert r[f"scale_{ax}"] == pytest.approx(avg / delta[ax], abs=2e-4)
     mean_diag = (MMC_SOFT_DIAG[0] + MMC_SOFT_DIAG[1]) / 2
     assert abs(r["scale_x"] - mean_diag / MMC_SOFT_DIAG[0]) <= 0.015
     assert abs(r["scale_y"] - mean_diag / MMC_SOFT_DIAG[1]) <= 0.015
@@ -440,18 +492,23 @@ def test_the_stored_calibration_survives_a_power_cycle(session):
     before, again = results(session["s_before"]), results(session["s_after"])
     k, a, b, fr, g = (results(session[c]) for c in "kabfg")
     for ax in "xyz":
-        assert again[f"accel_offset_{ax}"] == pytest.approx(k[f"accel_offset_{ax}"], abs=1e-4)
-        assert again[f"gyro_offset_{ax}"] == pytest.approx(k[f"gyro_offset_{ax}"], abs=1e-4)
-        assert again[f"mmc_offset_{ax}"] == pytest.approx(a[f"offset_{ax}"], abs=1e-2)
-        assert again[f"bm_offset_{ax}"] == pytest.approx(fr[f"offset_{ax}"], abs=1e-2)
+        assert again[f"accel_offset_apply.a{ax}_offset_cnt"] == pytest.approx(
+            k[f"accel_offset_{ax}"], abs=1e-4)
+        assert again[f"gyro_offset_apply.g{ax}_offset_cnt"] == pytest.approx(
+            k[f"gyro_offset_{ax}"], abs=1e-4)
+        assert again[f"mmc_calibrate.offset_{ax}_cnt"] == pytest.approx(a[f"offset_{ax}"],
+                                                                        abs=1e-2)
+        assert again[f"bm_calibrate.offset_{ax}_cnt"] == pytest.approx(fr[f"offset_{ax}"],
+                                                                       abs=1e-2)
     for ax in "xy":
-        assert again[f"mmc_scale_{ax}"] == pytest.approx(b[f"scale_{ax}"], abs=1e-4)
-        assert again[f"bm_scale_{ax}"] == pytest.approx(g[f"scale_{ax}"], abs=1e-4)
+        assert again[f"mmc_calibrate.scale_{ax}"] == pytest.approx(b[f"scale_{ax}"], abs=1e-4)
+        assert again[f"bm_calibrate.scale_{ax}"] == pytest.approx(g[f"scale_{ax}"], abs=1e-4)
+    assert "stored=yes" in session["w"]
     assert {key: before[key] for key in before if key != "generation"} == {
         key: again[key] for key in again if key != "generation"
     }
     # and the calibration in use after the restart is the stored one
-    assert results(session["l_after"])["gyro_offset_z"] == k["gyro_offset_z"]
+    assert results(session["l_after"])["gyro_offset_apply.gz_offset_cnt"] == k["gyro_offset_z"]
 
 
 def test_bad_control_input_is_named(device, scenarios, tmp_path):
@@ -621,8 +678,10 @@ def test_p_erases_step_by_step_within_a_sample_period(device, scenarios, tmp_pat
         assert any(ln.startswith("INFO calibration loaded from eeprom") for ln in banner), banner
         again, kr = results(dev.command("s")), results(k)
         for ax in "xyz":
-            assert again[f"accel_offset_{ax}"] == pytest.approx(kr[f"accel_offset_{ax}"], abs=1e-4)
-            assert again[f"gyro_offset_{ax}"] == pytest.approx(kr[f"gyro_offset_{ax}"], abs=1e-4)
+            assert again[f"accel_offset_apply.a{ax}_offset_cnt"] == pytest.approx(
+                kr[f"accel_offset_{ax}"], abs=1e-4)
+            assert again[f"gyro_offset_apply.g{ax}_offset_cnt"] == pytest.approx(
+                kr[f"gyro_offset_{ax}"], abs=1e-4)
         o = results(dev.command("o"))
         assert o["records"] == 0 and o["slots_used"] == 0, o
     finally:
@@ -653,3 +712,105 @@ def test_power_lost_during_a_log_write_leaves_the_earlier_records(device, scenar
     assert len(rows) >= 19 and r["records"] == len(rows)
     seqs = [int(x[1]) for x in rows]
     assert seqs == list(range(seqs[0], seqs[0] + len(seqs)))
+
+
+def test_realtime_paces_by_the_clock_while_control_commands_arrive(device, scenarios, tmp_path):
+    """--realtime holds simulated time to the wall clock even while control
+    commands arrive as fast as they are answered (here `status`, during a
+    `p`): a wait that ended on any input ran the simulation unpaced (17 s
+    simulated in 3 s of wall time)."""
+    dev = Device(device, scenarios["flat"], tmp_path / "e.bin", "--realtime")
+    try:
+        dev.banner()
+        dev.tty.write(b"p\n")
+        t0, w0 = _status(dev)["t_ms"], time.monotonic()
+        n = 0
+        while time.monotonic() - w0 < 1.5:
+            _status(dev)
+            n += 1
+        t1, w1 = _status(dev)["t_ms"], time.monotonic()
+        sim_s, wall_s = (t1 - t0) / 1000.0, w1 - w0
+        assert n > 100, n  # the control traffic really was there
+        assert sim_s <= wall_s * 1.1 + 0.05, (sim_s, wall_s, n)
+        assert sim_s >= wall_s * 0.5, (sim_s, wall_s, n)  # and time did go on
+    finally:
+        dev.power_off()
+
+
+def test_r_resets_one_slot_per_pass_within_a_sample_period(device, scenarios, tmp_path):
+    """`r` invalidates the two calibration slots in two passes (one write
+    cycle each, the slot not in use first): no app_poll passes 10 ms (both in
+    one pass took 10.39 ms). Stored twice first, so that both slots hold a
+    block."""
+    dev = Device(device, scenarios["flat"], tmp_path / "e.bin")
+    try:
+        dev.banner()
+        for _ in range(2):
+            k = dev.command("k")
+            assert "stored=yes" in k, k[-6:]
+        dev.control("status_reset")
+        r = dev.command("r")
+        assert r[-3:] == ["reset=ok", "calibration_source=defaults_none_stored", "END r"], r
+        assert 0 < _max_poll_us(dev.control("status")) <= 10000
+        s = results(dev.command("s"))
+        assert s["generation"] == 0, s
+    finally:
+        dev.power_off()
+
+
+def test_pasted_commands_answer_busy_after_the_begin(device, scenarios, tmp_path):
+    """`k` and `l` pasted at once: BEGIN k comes first, then the busy error
+    for `l` (the input waits until the running command's BEGIN is out); a
+    letter with trailing blanks past the 32-byte limit still runs."""
+    dev = Device(device, scenarios["flat"], tmp_path / "e.bin")
+    try:
+        dev.banner()
+        dev.tty.write(b"k\nl\n")
+        lines = []
+        while not lines or lines[-1] != "END k":
+            lines.append(dev.line())
+        assert lines[0].startswith("BEGIN k"), lines[:3]
+        assert "ERR busy: 'l' ignored while 'k' runs" in lines[1:], lines[:3]
+        dev.tty.write(b"s" + b" " * 40 + b"\r\n")
+        first = dev.line()
+        assert first == "BEGIN s calibration_print", first
+    finally:
+        dev.power_off()
+
+
+def test_a_failed_log_write_hides_no_record_after_a_restart(device, scenarios, tmp_path):
+    """Battery logging with the EEPROM refusing every write for 120 ms after
+    31 write cycles (one append fails): the appends after it go on, a
+    restart finds every record `o` showed before it (none hidden, none
+    overwritten), and each power-up starts with a power_up marker."""
+    eeprom = tmp_path / "e.bin"
+    dev = Device(device, scenarios["flat"], eeprom, "--usb", "0", "--speed", "5")
+    try:
+        _until(dev, "31 write cycles", lambda s: s["eeprom_write_cycles"] >= 31, 30.0)
+        dev.control("fault eeprom nack")
+        time.sleep(0.024)  # 120 ms simulated at speed 5
+        dev.control("clear eeprom")
+        _until(dev, "60 write cycles", lambda s: s["eeprom_write_cycles"] >= 60, 30.0)
+        dev.control("usb 1")
+        _until(dev, "terminal", lambda s: s["app_state"] == 0)
+        dev.control("speed max")
+        before = dev.command("o")
+    finally:
+        dev.power_off()
+    rb = results(before)
+    rows = [ln for ln in before if ln[:1].isdigit()]
+    assert rb["records"] >= 55 and rb["gaps_skipped"] == 0, rb
+    assert rows[0].split(",")[2] == "power_up", rows[:2]
+    dev = Device(device, scenarios["flat"], eeprom)
+    try:
+        dev.banner()
+        after = dev.command("o")
+    finally:
+        dev.power_off()
+    ra = results(after)
+    assert ra["slots_used"] == rb["slots_used"] and ra["records"] == rb["records"], (ra, rb)
+    assert [ln for ln in after if ln[:1].isdigit()] == rows
+    seqs = [int(ln.split(",")[1]) for ln in rows]
+    assert seqs == sorted(seqs) and len(set(seqs)) == len(seqs)
+    lost = seqs[-1] - seqs[0] + 1 - len(seqs)  # sequence numbers spent by failed appends
+    assert 1 <= lost <= 2, seqs

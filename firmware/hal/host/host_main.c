@@ -86,6 +86,7 @@ static void usage(FILE *f)
             "                        FAULT nack|wrong_id|stuck|saturated|no_data|power_loss (N bytes)\n"
             "  --link PATH           also make PATH a symlink to the terminal\n"
             "  --max-sim-s S         exit after S simulated seconds\n"
+            "  --trace-reads FILE    write the scenario row each part's read got (\"i|m|b,row\")\n"
             "  --start-paused        power the board on only at the control command `start`\n"
             "                        (a client can open the terminal first and see the banner)\n"
             "  --verbose             print the set-up on stderr\n"
@@ -349,6 +350,43 @@ static void wait_io(int timeout_ms, bool want_out)
     (void)poll(p, n, timeout_ms);
 }
 
+/* Hold the simulated time `now` until the wall clock reaches it (paced
+ * runs). Pacing is by the clock alone: control commands arriving on stdin
+ * meanwhile are read and answered, but do not end the wait (a wait ended by
+ * any input let control traffic run the simulation unpaced); terminal bytes
+ * wait on the pty until the next pass. A speed change restarts the pacing. */
+static void pace(uint64_t now)
+{
+    for (;;) {
+        double target;
+        double w;
+        struct pollfd p;
+        int ms;
+        if (!(s_speed > 0.0)) {
+            return;
+        }
+        target = s_pace_wall0 + (double)(now - s_pace_sim0) * 1e-9 / s_speed;
+        w = wall_s();
+        if (target <= w) {
+            if (target + 1.0 < w) {
+                pace_restart(); /* fell behind by more than 1 s: do not race to catch up */
+            }
+            return;
+        }
+        ms = (int)((target - w) * 1000.0) + 1;
+        if (!s_stdin_open) {
+            (void)poll(NULL, 0U, ms); /* a plain sleep */
+            continue;
+        }
+        p.fd = STDIN_FILENO;
+        p.events = POLLIN;
+        p.revents = 0;
+        if (poll(&p, 1U, ms) > 0) {
+            read_control();
+        }
+    }
+}
+
 /* Advance the clock one step and pace it; called after each loop pass. */
 static void advance(bool consumed_tick)
 {
@@ -377,15 +415,7 @@ static void advance(bool consumed_tick)
             s_press_phase_end = UINT64_MAX;
         }
     }
-    if (s_speed > 0.0) {
-        double target = s_pace_wall0 + (double)(now - s_pace_sim0) * 1e-9 / s_speed;
-        double w = wall_s();
-        if (target > w) {
-            wait_io((int)((target - w) * 1000.0) + 1, false);
-        } else if (target + 1.0 < w) {
-            pace_restart(); /* fell behind by more than 1 s: do not race to catch up */
-        }
-    }
+    pace(now);
 }
 
 /* Service the world while the firmware sleeps or while the reader lags. */
@@ -525,6 +555,14 @@ int main(int argc, char **argv)
             }
         } else if (strcmp(a, "--link") == 0) {
             link_path = need_arg(argc, argv, &i);
+        } else if (strcmp(a, "--trace-reads") == 0) {
+            const char *path = need_arg(argc, argv, &i);
+            FILE *f = fopen(path, "w");
+            if (f == NULL) {
+                fprintf(stderr, "inclino-device: --trace-reads %s: cannot write it\n", path);
+                return 2;
+            }
+            hal_host_trace_reads(f);
         } else if (strcmp(a, "--max-sim-s") == 0) {
             s_max_sim_s = strtod(need_arg(argc, argv, &i), NULL);
         } else if (strcmp(a, "--start-paused") == 0) {
