@@ -9,7 +9,8 @@
 # A harness links fuzz/fuzz_support.c, the test doubles fuzz/app.deps lists,
 # firmware/app/*.c and generated/*.c (the firmware against the doubles), unless
 # fuzz/fuzz_<name>.deps lists others (paths or wildcards from the repository
-# root; the FMU harnesses take build/fmu/<fmu>/sources/*.c, rendered by
+# root; the FMU harnesses take the sources build/fmu/<fmu>/sources/inclino_*.c its
+# modelDescription.xml lists, rendered by
 # `make fmu`, with the FMU's GUID and resources passed in). Seeds are in
 # fuzz/corpus/<name>/ (kept in the repository); what the fuzzer adds goes to
 # build/fuzz/corpus/<name>/, crashes to build/fuzz/artifacts/. A line
