@@ -70,6 +70,11 @@ void app_cmd_line(const char *text)
     (void)text;
 }
 
+bool app_cmd_begin_pending(void)
+{
+    return Frama_C_interval(0, 1) != 0;
+}
+
 int main(void)
 {
     app_term_parser_t p;
@@ -86,7 +91,7 @@ int main(void)
     for (k = 0u; k < 40u; k++) {
         const uint8_t b = (uint8_t)Frama_C_unsigned_long_long_interval(0ULL, 255ULL);
         (void)app_term_parser_feed(&p, b, &letter);
-        /*@ assert range_len: p.len <= APP_TERM_LINE_MAX; */
+        /*@ assert range_len: p.len <= APP_TERM_DATA_LINE_MAX; */
         if (Frama_C_interval(0, 1) != 0) {
             (void)app_term_parser_flush_single(&p, &letter);
         }
