@@ -24,7 +24,7 @@ from inclino.models.system_run import run_system
 
 import inclino
 
-from . import kernels
+from . import checks, kernels
 from .chains import render_chains
 from .emit import block_data, defaults_data, environment, shared_data
 from .formats import lower_instance, signals_of, source_signal
@@ -249,6 +249,7 @@ def export(design: Design, progress: Callable[[str], None] | None = None) -> Exp
     files["inc_defaults.c"] = env.get_template("c/inc_defaults.c.j2").render(
         defaults=defaults, **common
     )
+    files.update(checks.render(design, env, common))  # calibration checks (codegen/checks.py)
     chain_files, chain_section = render_chains(design, irs, env, common)
     files.update(chain_files)
     files["manifest.json"] = (

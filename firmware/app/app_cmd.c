@@ -10,6 +10,7 @@
 #include <stddef.h>
 #include <string.h>
 
+#include "app_calcheck.h"
 #include "app_crc16.h"
 #include "app_erase.h"
 #include "app_fmt.h"
@@ -99,6 +100,7 @@ static struct {
     const char *fail_part;
     drv_status_t fail_status;
     inc_raw_t raw;
+    app_calcheck_batch_t check; /* stillness of k, turn of a, b, f, g (app_calcheck.h) */
     inc_chain_state_any_t st;
     inc_chain_out_any_t out;
     union {
@@ -362,6 +364,7 @@ static void chain_sample(const inc_chain_t *c)
         fail(part, st);
         return;
     }
+    app_calcheck_raw(&s_job.check, &s_job.raw);
     inc_chain_step(c->id, &s_job.st, &s_cal->params, &s_job.raw, &s_job.out);
     app_line_begin(&l);
     app_line_u32(&l, s_job.n);
@@ -389,6 +392,17 @@ static void chain_finish(const inc_chain_t *c)
             print_group(c->uses[k]);
         }
         return;
+    }
+    {
+        /* a board that moved (k) or less than a full turn (a b f g): nothing
+         * stored, the calibration in use stays (app_calcheck.h) */
+        const app_calcheck_t r = app_calcheck_verdict(&s_job.check);
+        if (!r.ok) {
+            app_line_t l;
+            app_calcheck_line(&l, s_job.info->letter, &r);
+            (void)app_out_line(&l);
+            return;
+        }
     }
     inc_chain_finish(c->id, &s_job.st, &s_cal->params, &s_job.u.res);
     for (k = 0u; k < c->n_results; k++) {
@@ -866,6 +880,7 @@ void app_cmd_start(char c)
     if (info->chain != NULL) {
         inc_chain_init(info->chain->id, &s_job.st);
     }
+    app_calcheck_begin(&s_job.check, c);
     if (info->kind == K_DUMP) {
         s_job.u.dump.end = app_log_used();
     } else if (info->kind == K_ERASE) {
