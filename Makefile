@@ -69,6 +69,9 @@ include mk/fmu.mk
 include mk/docs.mk
 include mk/retune.mk
 include mk/bench.mk
+include mk/prove.mk
+include mk/fuzz.mk
+include mk/coverage.mk
 
 ## help: this list
 help:

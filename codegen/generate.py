@@ -149,6 +149,8 @@ def _block_json(ir: BlockIR, inst: Instance, shared: SharedStep | None) -> dict[
         ],
         "outputs": [_signal_json(s) for s in ir.outputs],
         "operating": ir.operating,
+        # the most steps after init the state ranges hold for (None: any)
+        **({"max_steps": inst.max_steps} if inst.max_steps is not None else {}),
         "ops": len(ir.ops),
         "kernels": sorted(ir.kernels),
         "notes": ir.notes,

@@ -59,8 +59,10 @@
  * It keeps a shift by whole bytes from being merged with the rest of the
  * shift into one shift by the sum, which avr-gcc at -Os runs as a loop of
  * one bit per step: split, the bytes are register moves.
+ * Under Frama-C (__FRAMAC__) it is nothing too: the asm leaves v as it is,
+ * but Eva would take it as writing any value to v.
  */
-#if defined(__GNUC__)
+#if defined(__GNUC__) && !defined(__FRAMAC__)
 /* clang-format off */
 #define INC_KEEP(v) __asm__("" : "+r"(v))
 /* clang-format on */
@@ -276,6 +278,8 @@ INC_INLINE int32_t inc_wrap_s32(uint32_t u)
  */
 INC_INLINE int32_t inc_lsl32(int32_t x, uint8_t n)
 {
+    /*@ split x < 0; */ /* Frama-C Eva: each sign on its own (the unsigned bits
+                           of a negative x are then one interval), no code */
     return inc_wrap_s32(inc_shl32u((uint32_t)x, n));
 }
 

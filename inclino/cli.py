@@ -225,6 +225,67 @@ def cmd_verify(args: argparse.Namespace) -> int:
     return 0 if all(r.ok for r in rows) else 1
 
 
+def cmd_prove(args: argparse.Namespace) -> int:
+    """Frama-C Eva over every generated block, the kernels and the parsers."""
+    from pathlib import Path
+
+    from .verification import prove
+
+    say = _progress(args.quiet)
+    work = Path(args.out)
+    try:
+        version = prove.frama_c_version()
+        say(f"prove: {version.splitlines()[0] if version else 'frama-c'}")
+        results = prove.prove_all(work, only=args.only, progress=say,
+                                  firmware=not args.no_firmware, jobs=args.jobs)
+    except prove.ProveError as exc:
+        print(f"inclino: error: {exc}", file=sys.stderr)
+        return 2
+    print(prove.table(results))
+    bad = [r.name for r in results if not r.ok]
+    total = sum(r.seconds for r in results)
+    alarms = sum(len(r.alarms) for r in results)
+    print(f"prove: {len(results) - len(bad)} of {len(results)} proved, {alarms} alarm(s), "
+          f"{total:.1f} s of Eva" + (f"; not proved: {', '.join(bad)}" if bad else ""))
+    json_path = Path(args.json) if args.json else work / "prove.json"
+    prove.write_json(results, json_path, version)
+    say(f"wrote {json_path}")
+    return 0 if not bad else 1
+
+
+def cmd_coverage(args: argparse.Namespace) -> int:
+    """Line and branch coverage of generated/ (L2 in verify) and firmware/app (C tests)."""
+    import json
+    from pathlib import Path
+
+    import inclino
+
+    from .verification import coverage as cov
+
+    root = inclino.REPO_ROOT
+    l2 = Path(args.l2_dir).resolve()
+    try:
+        l2_rel = l2.relative_to(root).as_posix()
+    except ValueError:
+        print(f"inclino: error: --l2-dir {args.l2_dir} is not inside {root}", file=sys.stderr)
+        return 2
+    try:
+        groups = [
+            cov.group_from(cov.gcovr_json(l2, f"{l2_rel}/generated/", root), "generated",
+                           f"{l2_rel}/", root),
+            cov.group_from(cov.gcovr_json(Path(args.fw_dir).resolve(), "firmware/app/", root),
+                           "firmware/app", "", root),
+        ]
+    except cov.CoverageError as exc:
+        print(f"inclino: error: {exc}", file=sys.stderr)
+        return 2
+    print(cov.table(groups))
+    print(cov.untaken_text(groups[0], limit=args.list))
+    out = Path(args.json)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(cov.to_json(groups, {"verify": args.what}), indent=1) + "\n")
+    print(f"wrote {out}")
+    return 0
 def cmd_pil(args: argparse.Namespace) -> int:
     import tempfile
     from pathlib import Path
@@ -455,6 +516,28 @@ def build_parser() -> argparse.ArgumentParser:
                     help="run L5, the firmware on the virtual device (default yes)")
     sp.add_argument("--build-dir", metavar="DIR", help="keep the builds here")
     sp.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    sp = add("prove", cmd_prove, "Frama-C Eva (16-bit int): every generated block over its "
+             "declared ranges, the kernels, the firmware's parsers")
+    sp.add_argument("--out", metavar="DIR", default="build/prove",
+                    help="drivers, logs and prove.json (default build/prove)")
+    sp.add_argument("--json", metavar="FILE", help="the results as JSON (default OUT/prove.json)")
+    sp.add_argument("--only", action="append", metavar="NAME",
+                    help="a block, chain, inc_kernels or firmware driver (repeatable)")
+    sp.add_argument("--no-firmware", action="store_true", help="only the generated code")
+    sp.add_argument("--jobs", type=int, default=2, metavar="N",
+                    help="Frama-C runs at a time (default 2)")
+    sp.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    sp = add("coverage", cmd_coverage, "line and branch coverage (gcov data via gcovr) of "
+             "generated/ in the back-to-back run and of firmware/app in its tests")
+    sp.add_argument("--l2-dir", required=True, metavar="DIR",
+                    help="the verify --build-dir whose L2 library was built with --coverage")
+    sp.add_argument("--fw-dir", required=True, metavar="DIR",
+                    help="the firmware test build with --coverage")
+    sp.add_argument("--json", metavar="FILE", default="build/coverage/coverage.json")
+    sp.add_argument("--what", default="inclino verify", help="what ran (for the report)")
+    sp.add_argument("--list", type=int, default=40, metavar="N",
+                    help="list at most N untaken branches of generated/ (default 40; all in "
+                    "the JSON)")
     sp = add("pil", cmd_pil, "processor in the loop: scenarios through the device's chain "
              "over its terminal, compared with L2 bit for bit")
     sp.add_argument("--port", required=True, help="the device's serial port (or the "
