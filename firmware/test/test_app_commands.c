@@ -579,6 +579,99 @@ static void test_r_resets_to_the_defaults(void)
     TEST_ASSERT_TRUE(harness_run_until("WARN calibration: defaults_none_stored", 5u));
 }
 
+/* --- w: parameters from the host ---------------------------------------------------------- */
+
+/* The stored block (both slots) as bytes, to show that a refused write leaves it. */
+static void eeprom_slots(uint8_t out[512])
+{
+    memcpy(out, fake_drv.eeprom, 512u);
+}
+
+static void test_w_stores_the_parameters_it_was_sent_and_s_reads_them_back(void)
+{
+    const char *keys[2] = {"accel_calibrate.offset_x_cnt", "gyro_offset_apply.gz_offset_cnt"};
+    const double vals[2] = {12.25, -3.5};
+    const char *out = write_params(keys, vals, 2u);
+    TEST_ASSERT_NOT_NULL(out);
+    assert_value(out, "stored", "yes");
+    assert_value(out, "lines", "3");
+    out = harness_command("s\n", 's');
+    assert_value(out, "accel_calibrate.offset_x_cnt", "12.25");
+    assert_value(out, "gyro_offset_apply.gz_offset_cnt", "-3.5000");
+    assert_value(out, "accel_calibrate.origin", "host");
+    assert_value(out, "gyro_offset_apply.origin", "host");
+    assert_value(out, "mmc_calibrate.origin", "default"); /* not written */
+}
+
+/* One refused write: the error named, nothing stored, the calibration in use kept. */
+static void assert_refused(const char *text, const char *err)
+{
+    uint8_t before[512];
+    uint8_t after[512];
+    const char *out;
+    const char *keys[1] = {"accel_calibrate.offset_y_cnt"};
+    const double vals[1] = {7.0};
+    TEST_ASSERT_NOT_NULL(write_params(keys, vals, 1u)); /* something stored to keep */
+    eeprom_slots(before);
+    out = harness_command(text, 'w');
+    TEST_ASSERT_NOT_NULL_MESSAGE(out, text);
+    TEST_ASSERT_NOT_NULL_MESSAGE(strstr(out, err), out);
+    assert_value(out, "stored", "no: the calibration in use is unchanged");
+    eeprom_slots(after);
+    TEST_ASSERT_EQUAL_MEMORY(before, after, 512u);
+    out = harness_command("s\n", 's');
+    assert_value(out, "accel_calibrate.offset_y_cnt", "7.00");
+}
+
+static void test_w_refuses_an_unknown_key_by_name(void)
+{
+    assert_refused("w\nmmc_calibrate_matrix.w_33=1\ncrc=0000\n",
+                   "ERR w line 1: unknown key (generated/manifest.json chains.params) "
+                   "'mmc_calibrate_matrix.w_33'");
+}
+
+static void test_w_refuses_a_value_outside_the_format_range(void)
+{
+    /* accel_calibrate.scale_x is declared 0.9..1.1: 2.0 in uQ1.15 is outside */
+    char text[96];
+    const int16_t k = app_param_find("accel_calibrate.scale_x", 23u);
+    TEST_ASSERT_TRUE(k >= 0);
+    (void)snprintf(text, sizeof text, "w\naccel_calibrate.scale_x=%lu\ncrc=0000\n",
+                   (unsigned long)(2UL << INC_PARAMS[k].frac));
+    assert_refused(text, "ERR w line 1: value outside the format range of "
+                         "'accel_calibrate.scale_x'");
+}
+
+static void test_w_refuses_a_crc_mismatch(void)
+{
+    assert_refused("w\naccel_calibrate.offset_y_cnt=400\ncrc=BEEF\n",
+                   "ERR w line 2: crc mismatch over the key=value lines, sent 'BEEF'");
+}
+
+static void test_w_refuses_a_line_that_is_no_key_value(void)
+{
+    assert_refused("w\nhello\ncrc=0000\n", "ERR w line 1: expected key=value, got 'hello'");
+}
+
+static void test_a_write_cut_off_halfway_stores_nothing(void)
+{
+    uint8_t before[512];
+    uint8_t after[512];
+    const char *out;
+    const char *keys[1] = {"accel_calibrate.offset_y_cnt"};
+    const double vals[1] = {7.0};
+    TEST_ASSERT_NOT_NULL(write_params(keys, vals, 1u));
+    eeprom_slots(before);
+    fake_hal_clear_output();
+    fake_hal_send("w\naccel_calibrate.offset_y_cnt=400\n"); /* no crc line: the host is gone */
+    TEST_ASSERT_TRUE(harness_run_until("END w\r\n", 1200u)); /* 10 s without a line */
+    out = fake_hal_output();
+    TEST_ASSERT_NOT_NULL(strstr(out, "no line for 10 s: the write is abandoned"));
+    assert_value(out, "stored", "no: the calibration in use is unchanged");
+    eeprom_slots(after);
+    TEST_ASSERT_EQUAL_MEMORY(before, after, 512u);
+}
+
 /* --- log --------------------------------------------------------------------------------- */
 
 static void test_o_prints_every_record_and_skips_a_torn_one(void)
@@ -884,6 +977,12 @@ int main(void)
     RUN_TEST(test_m_tilt_of_known_attitudes);
     RUN_TEST(test_n_azimuths_agree_at_rest_and_the_gyro_integrates_its_rate);
     RUN_TEST(test_calibrations_survive_a_power_cycle_and_s_prints_them);
+    RUN_TEST(test_w_stores_the_parameters_it_was_sent_and_s_reads_them_back);
+    RUN_TEST(test_w_refuses_an_unknown_key_by_name);
+    RUN_TEST(test_w_refuses_a_value_outside_the_format_range);
+    RUN_TEST(test_w_refuses_a_crc_mismatch);
+    RUN_TEST(test_w_refuses_a_line_that_is_no_key_value);
+    RUN_TEST(test_a_write_cut_off_halfway_stores_nothing);
     RUN_TEST(test_a_corrupt_block_falls_back_to_defaults_and_says_so);
     RUN_TEST(test_r_resets_to_the_defaults);
     RUN_TEST(test_o_prints_every_record_and_skips_a_torn_one);
