@@ -21,7 +21,7 @@ from inclino.models.system import Instance, Source, raw_sources, system
 
 from .emit import c_literal
 from .errors import CodegenError
-from .fmt import CTYPE_BITS
+from .fmt import CTYPE_BITS, container_range
 from .ir import BlockIR, Signal
 
 #: sensor bit of each raw channel prefix (the parts a chain must read)
@@ -314,8 +314,7 @@ def raw_data(design: Design) -> list[dict[str, Any]]:
 
 def _range_check(r: dict[str, Any]) -> str:
     """C condition of a raw channel outside its range (only the sides its type can pass)."""
-    bits, signed = CTYPE_BITS[r["ctype"]]
-    tlo, thi = (-(1 << (bits - 1)), (1 << (bits - 1)) - 1) if signed else (0, (1 << bits) - 1)
+    tlo, thi = container_range(*CTYPE_BITS[r["ctype"]])
     conds = []
     if r["lo"] > tlo:
         conds.append(f"raw->{r['name']} < {r['lo_lit']}")

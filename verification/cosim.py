@@ -57,6 +57,14 @@ def calibration(
     }
 
 
+def calibration_keys(
+    design: Design, irs: list[BlockIR], plant: PlantRun, step_for: Callable[[BlockIR], StepFn]
+) -> dict[str, int]:
+    """:func:`calibration` keyed "instance.parameter" (what the device's `w` takes)."""
+    cal = calibration(design, irs, plant, step_for)
+    return {f"{i}.{p}": v for i, ps in cal.items() for p, v in ps.items()}
+
+
 def physical_params(irs: list[BlockIR], raw: Mapping[str, Mapping[str, int]]) -> dict[str, float]:
     """The controller FMU's parameter values: raw times LSB (exact, so the FMU gets raw back)."""
     by = {ir.instance: ir for ir in irs}

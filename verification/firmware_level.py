@@ -27,7 +27,6 @@ output.
 from __future__ import annotations
 
 import csv
-import json
 import tempfile
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -42,6 +41,7 @@ from numpy.typing import NDArray
 
 from .calcheck import expected_refusal
 from .chain_run import manifest_chain, run_chain_on
+from .fmu_controller import load_manifest  # noqa: F401  (the one manifest reader)
 from .levels import StepFn
 from .terminal_client import DeviceError, TerminalClient, crc16_ccitt_false, open_port
 from .vdevice import VirtualDevice, build
@@ -220,10 +220,6 @@ def run_firmware_level(
                 client.close()
     return checks
 
-
-def load_manifest(gen_dir: Path) -> dict[str, Any]:
-    data: dict[str, Any] = json.loads((gen_dir / "manifest.json").read_text(encoding="utf-8"))
-    return data
 
 
 # --- the battery modes and their EEPROM log -------------------------------------------

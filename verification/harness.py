@@ -88,7 +88,7 @@ def firmware_rows(design: Design, sc: str, plant: PlantRun, exp: Export, gen: Pa
                   c_blocks: dict[str, CBlock], say: Callable[[str], None],
                   exe: Path) -> list[Row]:
     """Level L5: every chain command on the virtual device against the chain at L2."""
-    from .cosim import calibration
+    from .cosim import calibration_keys
     from .firmware_level import load_manifest, run_battery_level, run_firmware_level
 
     def step_for(ir: BlockIR) -> StepFn:
@@ -97,8 +97,7 @@ def firmware_rows(design: Design, sc: str, plant: PlantRun, exp: Export, gen: Pa
     def initial_for(ir: BlockIR) -> dict[str, int]:
         return c_blocks[ir.instance].initial_state()
 
-    cal = calibration(design, exp.irs, plant, step_for)
-    flat = {f"{i}.{p}": v for i, ps in cal.items() for p, v in ps.items()}
+    flat = calibration_keys(design, exp.irs, plant, step_for)
     man = load_manifest(gen)
     checks = run_firmware_level(design, sc, plant, man, exp.irs, step_for, initial_for, flat,
                                 progress=say, exe=exe)

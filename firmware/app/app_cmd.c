@@ -140,7 +140,7 @@ static struct {
             uint8_t step; /* app_calstore_reset_step */
             drv_status_t status;
         } reset;
-        uint8_t help_index;
+        uint8_t list_index; /* ? and s: the next line or group to print */
     } u;
 } s_job;
 
@@ -713,8 +713,8 @@ static void dump_step(void)
 
 static void help_step(void)
 {
-    while (s_job.u.help_index < APP_CMD_COUNT) {
-        const cmd_info_t *c = &k_cmds[s_job.u.help_index];
+    while (s_job.u.list_index < APP_CMD_COUNT) {
+        const cmd_info_t *c = &k_cmds[s_job.u.list_index];
         app_line_t l;
         if (app_out_free() < (uint16_t)(APP_LINE_MAX + 2u)) {
             return;
@@ -726,7 +726,7 @@ static void help_step(void)
         app_line_char(&l, ',');
         app_line_str(&l, c->help);
         (void)app_out_line(&l);
-        s_job.u.help_index++;
+        s_job.u.list_index++;
     }
     s_job.stop = true;
 }
@@ -766,20 +766,20 @@ static void print_calibration(void)
 /* `s` lists more than the ring holds: one group per pass while there is room. */
 static void calibration_step(void)
 {
-    if (s_job.u.help_index == 0u) {
+    if (s_job.u.list_index == 0u) {
         if (app_out_free() < APP_CMD_RESULT_ROOM) {
             return;
         }
         print_calibration();
-        s_job.u.help_index = 1u;
+        s_job.u.list_index = 1u;
         return;
     }
-    while (s_job.u.help_index <= INC_PARAM_GROUP_COUNT) {
+    while (s_job.u.list_index <= INC_PARAM_GROUP_COUNT) {
         if (app_out_free() < APP_CMD_RESULT_ROOM / 2u) {
             return;
         }
-        print_group((uint8_t)(s_job.u.help_index - 1u));
-        s_job.u.help_index++;
+        print_group((uint8_t)(s_job.u.list_index - 1u));
+        s_job.u.list_index++;
     }
     s_job.stop = true;
 }

@@ -64,8 +64,7 @@ def _l5(l2, scenario: str, corrupt: str | None = None):
     exp, blocks = l2
     step_for, initial_for = _steps(blocks, corrupt)
     plant = run_plant(load_scenario(scenario), DESIGN)
-    cal = cosim.calibration(DESIGN, exp.irs, plant, _steps(blocks)[0])
-    flat = {f"{i}.{p}": v for i, ps in cal.items() for p, v in ps.items()}
+    flat = cosim.calibration_keys(DESIGN, exp.irs, plant, _steps(blocks)[0])
     return run_firmware_level(DESIGN, scenario, plant, load_manifest(GEN), exp.irs, step_for,
                               initial_for, flat)
 
@@ -185,8 +184,7 @@ def test_switching_the_calibration_path_changes_what_the_device_runs(tmp_path: P
     blocks = {ir.instance: CBlock(lib, ir) for ir in exp.irs}
     step_for, initial_for = _steps(blocks)
     plant = run_plant(load_scenario("smoke"), d)
-    cal = cosim.calibration(d, exp.irs, plant, step_for)
-    flat = {f"{i}.{p}": v for i, ps in cal.items() for p, v in ps.items()}
+    flat = cosim.calibration_keys(d, exp.irs, plant, step_for)
     checks = run_firmware_level(d, "smoke", plant, man, exp.irs, step_for, initial_for, flat,
                                 exe=exe, commands="kabemd")
     for c in checks:
@@ -199,8 +197,7 @@ def test_the_battery_modes_log_their_chain_at_l2(l2):
 
     exp, blocks = l2
     plant = run_plant(load_scenario("slow_two_turns"), DESIGN)
-    cal = cosim.calibration(DESIGN, exp.irs, plant, _steps(blocks)[0])
-    flat = {f"{i}.{p}": v for i, ps in cal.items() for p, v in ps.items()}
+    flat = cosim.calibration_keys(DESIGN, exp.irs, plant, _steps(blocks)[0])
     checks = run_battery_level(DESIGN, "slow_two_turns", plant, load_manifest(GEN), exp.irs,
                                *_steps(blocks), flat)
     assert [c.chain for c in checks] == ["compass", "gyro_azimuth", "tilt_mode"]
